@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = 'servobot_bridge'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='ServoBot maintainers',
+    maintainer_email='maintainers@servobot.dev',
+    description='Bridge from the ServoBot topics to the robot\'s Basic Stamp II over serial.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            
+        ],
+    },
+)

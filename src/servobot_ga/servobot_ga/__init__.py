@@ -1,0 +1,1 @@
+"""Genetic algorithm for ServoBot co-evolution: genome, operators, loop (pure) and coordinator node."""

@@ -1,0 +1,26 @@
+from setuptools import find_packages, setup
+
+package_name = 'servobot_ga'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='ServoBot maintainers',
+    maintainer_email='maintainers@servobot.dev',
+    description='Genetic algorithm co-evolving ServoBot sensor morphology and control; coordinator node.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'coordinator = servobot_ga.coordinator_node:main',
+            'bench_dispatch = servobot_ga.bench_dispatch:main',
+        ],
+    },
+)

@@ -1,0 +1,99 @@
+"""Strict loading of the project's YAML parameter files.
+
+Every error names the file, the field and the offending value, so a user who
+mistypes a key or a number learns exactly where, before anything runs.
+"""
+
+import math
+import pathlib
+
+import yaml
+
+_MISSING = object()
+
+
+class ConfigError(ValueError):
+    """A parameter file or parameter is malformed; the message names where."""
+
+    def __init__(self, source, field, value, problem):
+        self.source = str(source)
+        self.field = field
+        self.value = value
+        self.problem = problem
+        super().__init__(f'{source}: field {field!r} = {value!r}: {problem}')
+
+
+def load_yaml(path):
+    """Read a YAML mapping from path, raising ConfigError on any problem."""
+    path = pathlib.Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise ConfigError(path, '<file>', str(path), f'cannot be read ({error.strerror})')
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ConfigError(path, '<file>', str(path), f'is not valid YAML: {error}')
+    if not isinstance(data, dict):
+        raise ConfigError(path, '<file>', type(data).__name__, 'must be a YAML mapping')
+    return data
+
+
+def check_keys(mapping, allowed, source, prefix=''):
+    """Reject keys of mapping that are not in allowed."""
+    for key in mapping:
+        if key not in allowed:
+            raise ConfigError(source, prefix + str(key), mapping[key],
+                              f'unknown key (allowed: {", ".join(sorted(allowed))})')
+
+
+def number(mapping, key, source, lo=None, hi=None, default=_MISSING, prefix=''):
+    """Return mapping[key] as a finite float within [lo, hi]."""
+    field = prefix + key
+    if key not in mapping:
+        if default is _MISSING:
+            raise ConfigError(source, field, None, 'is required')
+        return default
+    return check_number(mapping[key], field, source, lo, hi)
+
+
+def check_number(value, field, source, lo=None, hi=None):
+    """Return value as a finite float within [lo, hi], else raise ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(source, field, value, 'must be a number')
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(source, field, value, 'must be finite')
+    if lo is not None and value < lo:
+        raise ConfigError(source, field, value, f'must be >= {lo}')
+    if hi is not None and value > hi:
+        raise ConfigError(source, field, value, f'must be <= {hi}')
+    return value
+
+
+def number_list(mapping, key, source, length=None, lo=None, hi=None, prefix=''):
+    """Return mapping[key] as a list of checked floats, of the given length."""
+    field = prefix + key
+    if key not in mapping:
+        raise ConfigError(source, field, None, 'is required')
+    values = mapping[key]
+    if not isinstance(values, list):
+        raise ConfigError(source, field, values, 'must be a list')
+    if length is not None and len(values) != length:
+        raise ConfigError(source, field, values, f'must have {length} entries, has {len(values)}')
+    return [check_number(v, f'{field}[{i}]', source, lo, hi) for i, v in enumerate(values)]
+
+
+def point_list(mapping, key, source, width, height, prefix=''):
+    """Return mapping[key] as a list of [x, y] points inside a width x height box."""
+    field = prefix + key
+    values = mapping.get(key, [])
+    if not isinstance(values, list):
+        raise ConfigError(source, field, values, 'must be a list of [x_cm, y_cm] pairs')
+    points = []
+    for i, point in enumerate(values):
+        if not isinstance(point, list) or len(point) != 2:
+            raise ConfigError(source, f'{field}[{i}]', point, 'must be a pair [x_cm, y_cm]')
+        points.append((check_number(point[0], f'{field}[{i}][0]', source, 0.0, width),
+                       check_number(point[1], f'{field}[{i}][1]', source, 0.0, height)))
+    return points

@@ -1,0 +1,107 @@
+"""Batch evaluation: score many designs x trials at once with the compiled kernel.
+
+The result for a design depends only on the design, the scenario and the
+design's trial seeds, so a population may be split into batches any way.
+"""
+
+import dataclasses
+import time
+
+import numpy as np
+
+from servobot_sim import kernel
+from servobot_sim.arena import Arena
+from servobot_sim.design import DesignBatch
+from servobot_sim.fitness import combine_trials, FitnessSettings, RULE_PRIORITY, trial_fitness
+from servobot_sim.gaits import GaitTable
+from servobot_sim.sensor_base import SENSOR_KINDS, SensorBase
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """Everything besides the designs and seeds that a fitness depends on."""
+
+    arena: Arena
+    gaits: GaitTable
+    sensor_base: SensorBase
+    fitness: FitnessSettings = FitnessSettings()
+    trials: int = 3
+    max_steps: int = 300
+
+
+@dataclasses.dataclass
+class EvaluationResult:
+    """Per design fitness, and per (design, trial) success, steps and final distance."""
+
+    fitness: np.ndarray
+    trial_success: np.ndarray
+    trial_steps: np.ndarray
+    trial_distance_cm: np.ndarray
+    robot_steps: int
+    compute_time_s: float
+
+
+def arena_vector(arena):
+    """Pack an arena's scalars in the order kernel.simulate_robots expects."""
+    return np.array([arena.width_cm, arena.height_cm, arena.start_xy[0], arena.start_xy[1],
+                     arena.start_jitter_cm, arena.target_xy[0], arena.target_xy[1],
+                     arena.success_radius_cm], dtype=np.float64)
+
+
+def kernel_geometry(scenario):
+    """Return the keyword arguments of the kernel that come from the scenario."""
+    base = scenario.sensor_base
+    arena = scenario.arena
+    return dict(
+        kinds=SENSOR_KINDS,
+        mount_xy=np.ascontiguousarray(base.mount_xy, dtype=np.float64),
+        half_spread=np.radians(base.spread_deg) / 2.0,
+        tactile_reach=float(base.tactile_reach_cm),
+        half=base.base_size_cm / 2.0,
+        arena_f=arena_vector(arena),
+        obstacles=np.ascontiguousarray(arena.obstacles, dtype=np.float64).reshape(-1, 4),
+        ir_lights=np.ascontiguousarray(arena.ir_lights, dtype=np.float64).reshape(-1, 2),
+        uv_lights=np.ascontiguousarray(arena.uv_lights, dtype=np.float64).reshape(-1, 2),
+        occluding=bool(arena.occluding_obstacles),
+        gaits=np.ascontiguousarray(scenario.gaits.table, dtype=np.float64),
+        max_steps=int(scenario.max_steps),
+        priority=RULE_PRIORITY[scenario.fitness.rule_priority],
+    )
+
+
+def evaluate_designs(designs, seeds, scenario, path=None):
+    """Score designs (a DesignBatch of N) with seeds of shape (N, trials).
+
+    When path is an array of shape (max_steps + 1, 3) the poses (x, y, theta)
+    of design 0's first trial are written into it.
+    """
+    seeds = np.asarray(seeds, dtype=np.uint64)
+    n, trials = seeds.shape
+    if n != len(designs):
+        raise ValueError(f'seeds has {n} rows for {len(designs)} designs')
+    started = time.perf_counter()
+    robots = n * trials
+    success = np.zeros(robots, dtype=np.bool_)
+    steps = np.zeros(robots, dtype=np.int64)
+    distance = np.zeros(robots, dtype=np.float64)
+    if path is None:
+        path = np.zeros((1, 3))
+    total = kernel.simulate_robots(
+        np.ascontiguousarray(designs.enabled, dtype=np.bool_),
+        np.ascontiguousarray(np.radians(designs.heading_deg), dtype=np.float64),
+        np.ascontiguousarray(designs.range_cm, dtype=np.float64),
+        np.ascontiguousarray(designs.rule_gait, dtype=np.int64),
+        np.repeat(np.arange(n, dtype=np.int64), trials),
+        seeds.reshape(-1),
+        out_success=success, out_steps=steps, out_distance=distance, path=path,
+        **kernel_geometry(scenario))
+    success = success.reshape(n, trials)
+    steps = steps.reshape(n, trials)
+    distance = distance.reshape(n, trials)
+    sensors_off = (~designs.enabled.astype(bool)).sum(axis=1)[:, None]
+    per_trial = trial_fitness(scenario.fitness, sensors_off, success, steps, distance,
+                              scenario.max_steps)
+    return EvaluationResult(
+        fitness=combine_trials(scenario.fitness, per_trial),
+        trial_success=success, trial_steps=steps, trial_distance_cm=distance,
+        robot_steps=int(total), compute_time_s=time.perf_counter() - started)

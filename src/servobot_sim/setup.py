@@ -1,0 +1,28 @@
+from setuptools import find_packages, setup
+
+package_name = 'servobot_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='ServoBot maintainers',
+    maintainer_email='maintainers@servobot.dev',
+    description='ServoBot simulator: arena, gaits, sensors, batch evaluation; worker, simulator and controller nodes.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'worker = servobot_sim.worker_node:main',
+            'simulator = servobot_sim.simulator_node:main',
+            'controller = servobot_sim.controller_node:main',
+            'bench_sim = servobot_sim.bench_sim:main',
+        ],
+    },
+)
