@@ -14,12 +14,11 @@ setup(
     zip_safe=True,
     maintainer='ServoBot maintainers',
     maintainer_email='maintainers@servobot.dev',
-    description='Bridge from the ServoBot topics to the robot\'s Basic Stamp II over serial.',
+    description=(
+        'Bridge from the ServoBot topics to the robot\'s Basic Stamp II over serial.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={
-        'console_scripts': [
-            
-        ],
+        'console_scripts': [],
     },
 )

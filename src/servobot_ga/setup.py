@@ -14,7 +14,9 @@ setup(
     zip_safe=True,
     maintainer='ServoBot maintainers',
     maintainer_email='maintainers@servobot.dev',
-    description='Genetic algorithm co-evolving ServoBot sensor morphology and control; coordinator node.',
+    description=(
+        'Genetic algorithm co-evolving ServoBot sensor morphology and control; '
+        'coordinator node.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

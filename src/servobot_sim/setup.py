@@ -14,7 +14,9 @@ setup(
     zip_safe=True,
     maintainer='ServoBot maintainers',
     maintainer_email='maintainers@servobot.dev',
-    description='ServoBot simulator: arena, gaits, sensors, batch evaluation; worker, simulator and controller nodes.',
+    description=(
+        'ServoBot simulator: arena, gaits, sensors, batch evaluation; '
+        'worker, simulator and controller nodes.'),
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

@@ -1,1 +1,1 @@
-"""Genetic algorithm for ServoBot co-evolution: genome, operators, loop (pure) and coordinator node."""
+"""Genetic algorithm for ServoBot co-evolution: genome, operators, loop, coordinator node."""

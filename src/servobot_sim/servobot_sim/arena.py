@@ -33,7 +33,8 @@ class Arena:
     title: str = ''
 
     def jittered(self, rng):
-        """Return a copy with each obstacle moved uniformly by up to +/- obstacle_jitter_cm.
+        """
+        Return a copy with each obstacle moved uniformly by up to +/- obstacle_jitter_cm.
 
         The paper moves every obstacle by up to 10 cm in x and y each generation;
         obstacles are kept inside the walls.

@@ -1,4 +1,5 @@
-"""Strict loading of the project's YAML parameter files.
+"""
+Strict loading of the project's YAML parameter files.
 
 Every error names the file, the field and the offending value, so a user who
 mistypes a key or a number learns exactly where, before anything runs.

@@ -1,4 +1,5 @@
-"""Robot designs: which sensors are on, their headings and ranges, and the 13 rule gaits.
+"""
+Robot designs: which sensors are on, their headings and ranges, and the 13 rule gaits.
 
 A design is what the GA decodes a genome into and what the simulator, the
 controller and the bridge consume; none of them knows the genome's bit layout.
@@ -20,7 +21,11 @@ KIND_NAMES = {0: 'tactile', 1: 'infrared', 2: 'ultraviolet'}
 
 @dataclasses.dataclass
 class DesignBatch:
-    """N designs as arrays: enabled (N,12) bool, heading_deg (N,12), range_cm (N,12), rule_gait (N,13)."""
+    """
+    N designs as arrays.
+
+    enabled (N, 12) bool, heading_deg (N, 12), range_cm (N, 12), rule_gait (N, 13).
+    """
 
     enabled: np.ndarray
     heading_deg: np.ndarray

@@ -1,4 +1,5 @@
-"""Batch evaluation: score many designs x trials at once with the compiled kernel.
+"""
+Batch evaluation: score many designs x trials at once with the compiled kernel.
 
 The result for a design depends only on the design, the scenario and the
 design's trial seeds, so a population may be split into batches any way.
@@ -11,7 +12,6 @@ import numpy as np
 
 from servobot_sim import kernel
 from servobot_sim.arena import Arena
-from servobot_sim.design import DesignBatch
 from servobot_sim.fitness import combine_trials, FitnessSettings, RULE_PRIORITY, trial_fitness
 from servobot_sim.gaits import GaitTable
 from servobot_sim.sensor_base import SENSOR_KINDS, SensorBase
@@ -70,7 +70,8 @@ def kernel_geometry(scenario):
 
 
 def evaluate_designs(designs, seeds, scenario, path=None):
-    """Score designs (a DesignBatch of N) with seeds of shape (N, trials).
+    """
+    Score designs (a DesignBatch of N) with seeds of shape (N, trials).
 
     When path is an array of shape (max_steps + 1, 3) the poses (x, y, theta)
     of design 0's first trial are written into it.
@@ -105,3 +106,16 @@ def evaluate_designs(designs, seeds, scenario, path=None):
         fitness=combine_trials(scenario.fitness, per_trial),
         trial_success=success, trial_steps=steps, trial_distance_cm=distance,
         robot_steps=int(total), compute_time_s=time.perf_counter() - started)
+
+
+def load_scenario(environment_file, gaits_file, sensor_base_file, fitness=None, trials=3,
+                  max_steps=300):
+    """Load a Scenario from the project's parameter files (paths resolved as paths.resolve)."""
+    from servobot_sim.arena import load_arena
+    from servobot_sim.gaits import load_gait_table
+    from servobot_sim.paths import resolve
+    from servobot_sim.sensor_base import load_sensor_base
+    return Scenario(arena=load_arena(resolve(environment_file)),
+                    gaits=load_gait_table(resolve(gaits_file)),
+                    sensor_base=load_sensor_base(resolve(sensor_base_file)),
+                    fitness=fitness or FitnessSettings(), trials=trials, max_steps=max_steps)

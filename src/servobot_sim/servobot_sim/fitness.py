@@ -1,4 +1,5 @@
-"""The paper's fitness function (its Fig. 3) and the choices the paper leaves open.
+"""
+The paper's fitness function (its Fig. 3) and the choices the paper leaves open.
 
     success: sensor_off_weight * sensors_off + time_weight * (max_steps - t_goal) + goal_bonus
     failure: distance_weight * (failure_reference_cm - final distance to goal)

@@ -14,7 +14,8 @@ GAIT_FIELDS = ('forward_cm', 'lateral_cm', 'turn_deg',
 
 @dataclasses.dataclass(frozen=True)
 class GaitTable:
-    """Per gait, a step's mean displacement in the robot frame and its uniform noise.
+    """
+    Per gait, a step's mean displacement in the robot frame and its uniform noise.
 
     table has one row per gait and the columns of GAIT_FIELDS.
     """

@@ -1,4 +1,5 @@
-"""The simulator's hot path, compiled with numba: sensing, rule choice, motion, collisions.
+"""
+The simulator's hot path, compiled with numba: sensing, rule choice, motion, collisions.
 
 One robot is one (design, trial) pair. `simulate_robots` runs a whole batch of
 them, each to its end (goal or step limit), so finished robots cost nothing
@@ -91,7 +92,8 @@ def _segment_hits_box(px, py, qx, qy, lo_x, lo_y, hi_x, hi_y):
 
 @numba.njit(**_JIT)
 def sensor_directions(heading_rad, half_spread):
-    """Return cos/sin of each sensor's cone edges and centre, shape (12, 3, 2).
+    """
+    Return cos/sin of each sensor's cone edges and centre, shape (12, 3, 2).
 
     Row [k, e] is the direction heading_rad[k] + (e - 1) * half_spread[k] in the
     robot frame; computed once per design so that a step needs no trigonometry
@@ -109,7 +111,8 @@ def sensor_directions(heading_rad, half_spread):
 @numba.njit(**_JIT)
 def sense(pose, enabled, directions, range_cm, kinds, mount_xy, half_spread,
           tactile_reach, width, height, obstacles, ir_lights, uv_lights, occluding):
-    """Return the bitmask of enabled sensors that detect their stimulus at pose.
+    """
+    Return the bitmask of enabled sensors that detect their stimulus at pose.
 
     directions comes from sensor_directions. Light sensors detect a light of
     their own kind within their range (from the mount point) and within half
@@ -236,7 +239,8 @@ def collides(x, y, theta, half, width, height, obstacles):
 
 @numba.njit(**_JIT)
 def move(pose, gait, gaits, state, i, half, width, height, obstacles):
-    """Walk one noisy step of `gait`; a step that would collide is not completed.
+    """
+    Walk one noisy step of `gait`; a step that would collide is not completed.
 
     The translation is applied along the mean of the old and new headings (an
     arc approximated by its chord). Returns True when the step was completed.
@@ -264,7 +268,8 @@ def simulate_robots(enabled, heading_rad, range_cm, rule_gait, robot_design, see
                     kinds, mount_xy, half_spread, tactile_reach, half,
                     arena_f, obstacles, ir_lights, uv_lights, occluding, gaits,
                     max_steps, priority, out_success, out_steps, out_distance, path):
-    """Run every robot (design robot_design[r], seed seeds[r]) to the goal or the step limit.
+    """
+    Run every robot (design robot_design[r], seed seeds[r]) to the goal or the step limit.
 
     arena_f packs (width, height, start_x, start_y, start_jitter, target_x,
     target_y, success_radius). When path has max_steps + 1 rows, the poses of

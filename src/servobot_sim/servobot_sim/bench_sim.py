@@ -1,0 +1,91 @@
+"""
+Benchmark: robot-steps per second of the batch simulator on one core.
+
+    ros2 run servobot_sim bench_sim [--designs 256] [--trials 3] [--repeats 5]
+
+Scores a paper-sized generation (256 random designs x 3 trials x up to 300
+steps in Central Mountain) several times and prints the best rate; the last
+line is `robot_steps_per_s=<n> peak_rss_mb=<n>`.
+"""
+
+import argparse
+import resource
+import time
+
+import numpy as np
+
+from servobot_sim.arena import Arena, load_arena
+from servobot_sim.design import DesignBatch
+from servobot_sim.evaluation import evaluate_designs, Scenario
+from servobot_sim.gaits import load_gait_table
+from servobot_sim.paths import resolve
+from servobot_sim.sensor_base import load_sensor_base, NUM_RULES, NUM_SENSORS
+
+
+def random_designs(rng, n, max_range_cm=434.0, choices=32):
+    """Return n uniformly random designs, as a random initial population decodes to."""
+    return DesignBatch(
+        enabled=rng.random((n, NUM_SENSORS)) < 0.5,
+        heading_deg=rng.integers(0, 512, (n, NUM_SENSORS)) * (360.0 / 512),
+        range_cm=(rng.integers(0, choices, (n, NUM_SENSORS)) + 1) * (max_range_cm / choices),
+        rule_gait=rng.integers(0, 16, (n, NUM_RULES)))
+
+
+def tiny_scenario_and_designs():
+    """Return a file-free one-robot problem, used to compile the kernel before real work."""
+    from servobot_sim.gaits import GaitTable
+    from servobot_sim.sensor_base import SensorBase
+    arena = Arena(name='warm_up', width_cm=300.0, height_cm=300.0,
+                  obstacles=np.array([[100.0, 100.0, 130.0, 130.0]]),
+                  ir_lights=np.array([[150.0, 280.0]]), uv_lights=np.array([[270.0, 160.0]]),
+                  occluding_obstacles=True, start_xy=(40.0, 150.0), start_jitter_cm=10.0,
+                  target_xy=(270.0, 160.0), success_radius_cm=20.0)
+    gaits = GaitTable(np.tile([5.0, 0.0, 10.0, 1.0, 0.5, 3.0], (16, 1)))
+    base = SensorBase(30.0, np.zeros((NUM_SENSORS, 2)), np.full(NUM_SENSORS, 30.0), 10.0,
+                      434.0, 32)
+    designs = random_designs(np.random.default_rng(0), 1)
+    designs.enabled[:] = True
+    scenario = Scenario(arena, gaits, base, trials=1, max_steps=5)
+    return designs, np.zeros((1, 1), dtype=np.uint64), scenario
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--environment', default='params/environments/central_mountain.yaml')
+    parser.add_argument('--gaits', default='params/gaits.yaml')
+    parser.add_argument('--sensor-base', default='params/sensor_base.yaml')
+    parser.add_argument('--designs', type=int, default=256)
+    parser.add_argument('--trials', type=int, default=3)
+    parser.add_argument('--max-steps', type=int, default=300)
+    parser.add_argument('--repeats', type=int, default=5)
+    parser.add_argument('--seed', type=int, default=1)
+    args, _ = parser.parse_known_args(argv)  # tolerate --ros-args from ros2 run
+    scenario = Scenario(load_arena(resolve(args.environment)),
+                        load_gait_table(resolve(args.gaits)),
+                        load_sensor_base(resolve(args.sensor_base)),
+                        trials=args.trials, max_steps=args.max_steps)
+    rng = np.random.default_rng(args.seed)
+    started = time.perf_counter()
+    evaluate_designs(*tiny_scenario_and_designs())
+    print(f'kernel ready in {time.perf_counter() - started:.2f} s (numba compile or cache load)')
+    best = 0.0
+    for repeat in range(args.repeats):
+        designs = random_designs(rng, args.designs)
+        seeds = rng.integers(0, 2**63, (args.designs, args.trials), dtype=np.uint64)
+        arena = scenario.arena.jittered(rng)
+        started = time.perf_counter()
+        result = evaluate_designs(designs, seeds, Scenario(
+            arena, scenario.gaits, scenario.sensor_base, scenario.fitness,
+            scenario.trials, scenario.max_steps))
+        elapsed = time.perf_counter() - started
+        rate = result.robot_steps / elapsed
+        best = max(best, rate)
+        print(f'repeat {repeat}: {args.designs} designs x {args.trials} trials, '
+              f'{result.robot_steps} robot-steps in {elapsed * 1000:.1f} ms = {rate:,.0f}/s, '
+              f'{int(result.trial_success.sum())} trials reached the target')
+    peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f'robot_steps_per_s={best:.0f} peak_rss_mb={peak_rss_mb:.1f}')
+
+
+if __name__ == '__main__':
+    main()

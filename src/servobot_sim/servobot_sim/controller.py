@@ -1,0 +1,29 @@
+"""The evolved reactive controller: 12 sensor rules and a default rule (no rclpy)."""
+
+import numpy as np
+
+from servobot_sim import kernel
+from servobot_sim.fitness import RULE_PRIORITY
+from servobot_sim.sensor_base import NUM_SENSORS
+
+
+class ReactiveController:
+    """
+    Rule i fires when enabled sensor i detects; rule 12 (the default gait) when none does.
+
+    When several rules fire, `rule_priority` decides (see FitnessSettings): the
+    same choice the batch kernel makes, by the same function.
+    """
+
+    def __init__(self, designs, rule_priority='lowest_index', index=0):
+        self.enabled_mask = int(np.dot(designs.enabled[index].astype(np.int64),
+                                       1 << np.arange(NUM_SENSORS)))
+        self.rule_gait = [int(g) for g in designs.rule_gait[index]]
+        self.priority = RULE_PRIORITY[rule_priority]
+
+    def rule_for(self, detected_bits):
+        return int(kernel.choose_rule(detected_bits & self.enabled_mask, NUM_SENSORS,
+                                      self.priority))
+
+    def gait_for(self, detected_bits):
+        return self.rule_gait[self.rule_for(detected_bits)]

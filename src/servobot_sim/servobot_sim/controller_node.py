@@ -1,0 +1,53 @@
+"""
+The controller node: the evolved reactive controller between SensorState and GaitCommand.
+
+The same node drives the simulator node and, through the bridge, the real robot.
+"""
+
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
+from servobot_msgs.msg import GaitCommand, SensorState
+
+from servobot_sim.design import load_design
+from servobot_sim.controller import ReactiveController
+from servobot_sim.fitness import RULE_PRIORITY
+from servobot_sim.paths import resolve
+from servobot_sim.ros_params import declare, spin_node
+
+RELIABLE = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Controller(Node):
+    """Answer every SensorState with the gait of the rule that fires."""
+
+    def __init__(self):
+        super().__init__('controller')
+        design_file = declare(self, 'design_file', 'params/designs/example_design.yaml',
+                              'Design YAML to load (the coordinator writes best_design.yaml).')
+        priority = declare(self, 'rule_priority', 'lowest_index',
+                           'Which rule wins when several fire: lowest_index (tactile first) '
+                           'or highest_index; must match the evolution\'s setting.')
+        if priority not in RULE_PRIORITY:
+            raise ValueError(f"node controller: parameter 'rule_priority' = {priority!r}: "
+                             f'must be one of {", ".join(RULE_PRIORITY)}')
+        self.controller = ReactiveController(load_design(resolve(design_file)), priority)
+        self.publisher = self.create_publisher(GaitCommand, 'gait_command', RELIABLE)
+        self.create_subscription(SensorState, 'sensor_state', self.on_state,
+                                 qos_profile_sensor_data)
+        self.get_logger().info(f'controller for {design_file} ready')
+
+    def on_state(self, state):
+        command = GaitCommand()
+        command.header.stamp = self.get_clock().now().to_msg()
+        command.gait = self.controller.gait_for(state.detected)
+        command.step = state.step
+        self.publisher.publish(command)
+
+
+def main(args=None):
+    spin_node(Controller, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,288 @@
+"""
+Conversions between the simulator's core types and servobot_msgs (no rclpy here).
+
+Arrays travel as array.array built straight from numpy buffers: the generated
+message classes accept those without checking element by element, which keeps
+a 256-design request at a few milliseconds.
+"""
+
+import array
+
+import numpy as np
+from servobot_msgs.msg import Arena as ArenaMsg
+from servobot_msgs.msg import FitnessSettings as FitnessMsg
+from servobot_msgs.msg import GaitTable as GaitTableMsg
+from servobot_msgs.msg import RobotDesign, SensorBase as SensorBaseMsg, SensorSpec
+from servobot_msgs.srv import EvaluateDesigns
+
+from servobot_sim.arena import Arena
+from servobot_sim.config import ConfigError
+from servobot_sim.design import DesignBatch
+from servobot_sim.evaluation import Scenario
+from servobot_sim.fitness import FitnessSettings, RULE_PRIORITY, TRIAL_COMBINE
+from servobot_sim.gaits import GAIT_FIELDS, GaitTable, NUM_GAITS
+from servobot_sim.sensor_base import NUM_RULES, NUM_SENSORS, SENSOR_KINDS, SensorBase
+
+_TYPECODES = {np.uint8: 'B', np.uint32: 'I', np.uint64: 'Q', np.float64: 'd'}
+_COMBINE_NAMES = {v: k for k, v in TRIAL_COMBINE.items()}
+_PRIORITY_NAMES = {v: k for k, v in RULE_PRIORITY.items()}
+REQUEST = 'EvaluateDesigns request'
+
+
+def to_array(values, dtype):
+    """Return values as an array.array of the message type for dtype."""
+    data = np.ascontiguousarray(values, dtype=dtype).reshape(-1)
+    out = array.array(_TYPECODES[dtype])
+    out.frombytes(data.tobytes())
+    return out
+
+
+def from_array(values, dtype):
+    return np.frombuffer(values, dtype=dtype) if len(values) else np.zeros(0, dtype=dtype)
+
+
+def arena_to_msg(arena):
+    msg = ArenaMsg()
+    msg.name = arena.name
+    msg.width_cm = float(arena.width_cm)
+    msg.height_cm = float(arena.height_cm)
+    boxes = np.asarray(arena.obstacles, dtype=np.float64).reshape(-1, 4)
+    msg.obstacle_min_x_cm = to_array(boxes[:, 0], np.float64)
+    msg.obstacle_min_y_cm = to_array(boxes[:, 1], np.float64)
+    msg.obstacle_max_x_cm = to_array(boxes[:, 2], np.float64)
+    msg.obstacle_max_y_cm = to_array(boxes[:, 3], np.float64)
+    msg.ir_light_x_cm = to_array(arena.ir_lights[:, 0], np.float64)
+    msg.ir_light_y_cm = to_array(arena.ir_lights[:, 1], np.float64)
+    msg.uv_light_x_cm = to_array(arena.uv_lights[:, 0], np.float64)
+    msg.uv_light_y_cm = to_array(arena.uv_lights[:, 1], np.float64)
+    msg.occluding_obstacles = bool(arena.occluding_obstacles)
+    msg.start_x_cm, msg.start_y_cm = map(float, arena.start_xy)
+    msg.start_jitter_cm = float(arena.start_jitter_cm)
+    msg.target_x_cm, msg.target_y_cm = map(float, arena.target_xy)
+    msg.success_radius_cm = float(arena.success_radius_cm)
+    return msg
+
+
+def _finite(values, field):
+    values = np.asarray(values, dtype=np.float64)
+    bad = np.flatnonzero(~np.isfinite(values))
+    if len(bad):
+        raise ConfigError(REQUEST, f'{field}[{bad[0]}]', float(values[bad[0]]), 'must be finite')
+    return values
+
+
+def arena_from_msg(msg):
+    """Validate an Arena message and return the core Arena; ConfigError names the field."""
+    f = 'arena.'
+    columns = [_finite(from_array(getattr(msg, name), np.float64), f + name)
+               for name in ('obstacle_min_x_cm', 'obstacle_min_y_cm',
+                            'obstacle_max_x_cm', 'obstacle_max_y_cm')]
+    if len({len(c) for c in columns}) != 1:
+        raise ConfigError(REQUEST, f + 'obstacle_*_cm', [len(c) for c in columns],
+                          'the four obstacle arrays must have one entry per obstacle')
+    boxes = np.column_stack(columns) if len(columns[0]) else np.zeros((0, 4))
+    if (boxes[:, 2] < boxes[:, 0]).any() or (boxes[:, 3] < boxes[:, 1]).any():
+        raise ConfigError(REQUEST, f + 'obstacle_max_*_cm', boxes.tolist(),
+                          'an obstacle has max < min')
+    lights = {}
+    for kind in ('ir', 'uv'):
+        xs = _finite(from_array(getattr(msg, f'{kind}_light_x_cm'), np.float64),
+                     f'{f}{kind}_light_x_cm')
+        ys = _finite(from_array(getattr(msg, f'{kind}_light_y_cm'), np.float64),
+                     f'{f}{kind}_light_y_cm')
+        if len(xs) != len(ys):
+            raise ConfigError(REQUEST, f'{f}{kind}_light_y_cm', len(ys),
+                              f'must have as many entries as {kind}_light_x_cm ({len(xs)})')
+        lights[kind] = np.column_stack([xs, ys]).reshape(-1, 2)
+    scalars = {}
+    for name in ('width_cm', 'height_cm', 'start_x_cm', 'start_y_cm', 'start_jitter_cm',
+                 'target_x_cm', 'target_y_cm', 'success_radius_cm'):
+        value = getattr(msg, name)
+        scalars[name] = float(_finite([value], f + name)[0])
+    for name in ('width_cm', 'height_cm'):
+        if scalars[name] <= 0:
+            raise ConfigError(REQUEST, f + name, scalars[name], 'must be > 0')
+    for name in ('start_jitter_cm', 'success_radius_cm'):
+        if scalars[name] < 0:
+            raise ConfigError(REQUEST, f + name, scalars[name], 'must be >= 0')
+    return Arena(
+        name=msg.name, width_cm=scalars['width_cm'], height_cm=scalars['height_cm'],
+        obstacles=np.ascontiguousarray(boxes), ir_lights=lights['ir'],
+        uv_lights=lights['uv'], occluding_obstacles=bool(msg.occluding_obstacles),
+        start_xy=(scalars['start_x_cm'], scalars['start_y_cm']),
+        start_jitter_cm=scalars['start_jitter_cm'],
+        target_xy=(scalars['target_x_cm'], scalars['target_y_cm']),
+        success_radius_cm=scalars['success_radius_cm'])
+
+
+def gait_table_to_msg(gaits):
+    msg = GaitTableMsg()
+    for i, field in enumerate(GAIT_FIELDS):
+        setattr(msg, field, to_array(gaits.table[:, i], np.float64))
+    return msg
+
+
+def gait_table_from_msg(msg):
+    columns = []
+    for field in GAIT_FIELDS:
+        values = _finite(from_array(getattr(msg, field), np.float64), 'gait_table.' + field)
+        if len(values) != NUM_GAITS:
+            raise ConfigError(REQUEST, 'gait_table.' + field, f'{len(values)} entries',
+                              f'must have {NUM_GAITS} entries, one per gait')
+        if '_noise_' in field and (values < 0).any():
+            raise ConfigError(REQUEST, 'gait_table.' + field, values.tolist(), 'must be >= 0')
+        columns.append(values)
+    return GaitTable(np.column_stack(columns))
+
+
+def sensor_base_to_msg(base):
+    msg = SensorBaseMsg()
+    msg.base_size_cm = float(base.base_size_cm)
+    msg.mount_x_cm = to_array(base.mount_xy[:, 0], np.float64)
+    msg.mount_y_cm = to_array(base.mount_xy[:, 1], np.float64)
+    msg.spread_deg = to_array(base.spread_deg, np.float64)
+    msg.tactile_reach_cm = float(base.tactile_reach_cm)
+    return msg
+
+
+def sensor_base_from_msg(msg):
+    arrays = {}
+    for field in ('mount_x_cm', 'mount_y_cm', 'spread_deg'):
+        values = _finite(from_array(getattr(msg, field), np.float64), 'sensor_base.' + field)
+        if len(values) != NUM_SENSORS:
+            raise ConfigError(REQUEST, 'sensor_base.' + field, f'{len(values)} entries',
+                              f'must have {NUM_SENSORS} entries, one per sensor')
+        arrays[field] = values
+    for field in ('base_size_cm', 'tactile_reach_cm'):
+        value = float(_finite([getattr(msg, field)], 'sensor_base.' + field)[0])
+        if value < 0:
+            raise ConfigError(REQUEST, 'sensor_base.' + field, value, 'must be >= 0')
+    return SensorBase(base_size_cm=msg.base_size_cm,
+                      mount_xy=np.column_stack([arrays['mount_x_cm'], arrays['mount_y_cm']]),
+                      spread_deg=arrays['spread_deg'], tactile_reach_cm=msg.tactile_reach_cm,
+                      max_light_range_cm=0.0, light_range_choices=0)
+
+
+def fitness_to_msg(settings):
+    msg = FitnessMsg()
+    msg.sensor_off_weight = float(settings.sensor_off_weight)
+    msg.time_weight = float(settings.time_weight)
+    msg.goal_bonus = float(settings.goal_bonus)
+    msg.distance_weight = float(settings.distance_weight)
+    msg.failure_reference_cm = float(settings.failure_reference_cm)
+    msg.trial_combine = TRIAL_COMBINE[settings.trial_combine]
+    msg.rule_priority = RULE_PRIORITY[settings.rule_priority]
+    return msg
+
+
+def fitness_from_msg(msg):
+    for name in ('sensor_off_weight', 'time_weight', 'goal_bonus', 'distance_weight',
+                 'failure_reference_cm'):
+        _finite([getattr(msg, name)], 'fitness.' + name)
+    if msg.trial_combine not in _COMBINE_NAMES:
+        raise ConfigError(REQUEST, 'fitness.trial_combine', msg.trial_combine,
+                          f'must be one of {sorted(_COMBINE_NAMES)}')
+    if msg.rule_priority not in _PRIORITY_NAMES:
+        raise ConfigError(REQUEST, 'fitness.rule_priority', msg.rule_priority,
+                          f'must be one of {sorted(_PRIORITY_NAMES)}')
+    return FitnessSettings(msg.sensor_off_weight, msg.time_weight, msg.goal_bonus,
+                           msg.distance_weight, msg.failure_reference_cm,
+                           _COMBINE_NAMES[msg.trial_combine], _PRIORITY_NAMES[msg.rule_priority])
+
+
+def make_request(designs, seeds, scenario):
+    """Build an EvaluateDesigns request for designs with seeds of shape (N, trials)."""
+    request = EvaluateDesigns.Request()
+    request.sensor_enabled = to_array(designs.enabled, np.uint8)
+    request.sensor_heading_deg = to_array(designs.heading_deg, np.float64)
+    request.sensor_range_cm = to_array(designs.range_cm, np.float64)
+    request.rule_gait = to_array(designs.rule_gait, np.uint8)
+    request.arena = arena_to_msg(scenario.arena)
+    request.gait_table = gait_table_to_msg(scenario.gaits)
+    request.sensor_base = sensor_base_to_msg(scenario.sensor_base)
+    request.fitness = fitness_to_msg(scenario.fitness)
+    request.trials = int(scenario.trials)
+    request.max_steps = int(scenario.max_steps)
+    request.seeds = to_array(seeds, np.uint64)
+    return request
+
+
+def parse_request(request):
+    """Validate a request; return (designs, seeds, scenario) or raise ConfigError."""
+    enabled = from_array(request.sensor_enabled, np.uint8)
+    if len(enabled) % NUM_SENSORS:
+        raise ConfigError(REQUEST, 'sensor_enabled', f'{len(enabled)} entries',
+                          f'must hold {NUM_SENSORS} entries per design')
+    n = len(enabled) // NUM_SENSORS
+    if n == 0:
+        raise ConfigError(REQUEST, 'sensor_enabled', 0, 'holds no design')
+    if (enabled > 1).any():
+        raise ConfigError(REQUEST, 'sensor_enabled', int(enabled.max()), 'entries must be 0 or 1')
+    sizes = {'sensor_heading_deg': (np.float64, n * NUM_SENSORS),
+             'sensor_range_cm': (np.float64, n * NUM_SENSORS),
+             'rule_gait': (np.uint8, n * NUM_RULES)}
+    arrays = {}
+    for field, (dtype, size) in sizes.items():
+        arrays[field] = from_array(getattr(request, field), dtype)
+        if len(arrays[field]) != size:
+            raise ConfigError(REQUEST, field, f'{len(arrays[field])} entries',
+                              f'must have {size} for {n} designs')
+    for field in ('sensor_heading_deg', 'sensor_range_cm'):
+        _finite(arrays[field], field)
+    negative = np.flatnonzero(arrays['sensor_range_cm'] < 0)
+    if len(negative):
+        raise ConfigError(REQUEST, f'sensor_range_cm[{negative[0]}]',
+                          float(arrays['sensor_range_cm'][negative[0]]), 'must be >= 0')
+    bad_gait = np.flatnonzero(arrays['rule_gait'] >= NUM_GAITS)
+    if len(bad_gait):
+        raise ConfigError(REQUEST, f'rule_gait[{bad_gait[0]}]',
+                          int(arrays['rule_gait'][bad_gait[0]]),
+                          f'must be a gait index 0-{NUM_GAITS - 1}')
+    if request.trials < 1:
+        raise ConfigError(REQUEST, 'trials', request.trials, 'must be >= 1')
+    if request.max_steps < 1:
+        raise ConfigError(REQUEST, 'max_steps', request.max_steps, 'must be >= 1')
+    seeds = from_array(request.seeds, np.uint64)
+    if len(seeds) != n * request.trials:
+        raise ConfigError(REQUEST, 'seeds', f'{len(seeds)} entries',
+                          f'must have {n * request.trials} (designs x trials)')
+    designs = DesignBatch(
+        enabled.reshape(n, NUM_SENSORS).astype(bool),
+        arrays['sensor_heading_deg'].reshape(n, NUM_SENSORS),
+        arrays['sensor_range_cm'].reshape(n, NUM_SENSORS),
+        arrays['rule_gait'].reshape(n, NUM_RULES).astype(np.int64))
+    designs.validate(REQUEST)
+    scenario = Scenario(arena=arena_from_msg(request.arena),
+                        gaits=gait_table_from_msg(request.gait_table),
+                        sensor_base=sensor_base_from_msg(request.sensor_base),
+                        fitness=fitness_from_msg(request.fitness),
+                        trials=int(request.trials), max_steps=int(request.max_steps))
+    return designs, seeds.reshape(n, request.trials), scenario
+
+
+def fill_response(response, result):
+    """Copy an EvaluationResult into an EvaluateDesigns response."""
+    response.result = EvaluateDesigns.Response.RESULT_OK
+    response.success = True
+    response.message = ''
+    response.fitness = to_array(result.fitness, np.float64)
+    response.trial_success = to_array(result.trial_success, np.uint8)
+    response.trial_steps = to_array(result.trial_steps, np.uint32)
+    response.trial_final_distance_cm = to_array(result.trial_distance_cm, np.float64)
+    response.robot_steps = int(result.robot_steps)
+    response.compute_time_s = float(result.compute_time_s)
+    return response
+
+
+def design_to_msg(designs, index=0):
+    msg = RobotDesign()
+    for s in range(NUM_SENSORS):
+        spec = SensorSpec()
+        spec.kind = int(SENSOR_KINDS[s])
+        spec.enabled = bool(designs.enabled[index, s])
+        spec.heading_deg = float(designs.heading_deg[index, s])
+        spec.range_cm = float(designs.range_cm[index, s])
+        spec.rule_gait = int(designs.rule_gait[index, s])
+        msg.sensors[s] = spec
+    msg.default_gait = int(designs.rule_gait[index, NUM_SENSORS])
+    return msg

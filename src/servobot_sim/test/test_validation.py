@@ -1,0 +1,131 @@
+"""Every parameter file and request is validated; errors name file, field and value."""
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import PARAMS, scenario_for
+from servobot_sim.arena import load_arena
+from servobot_sim.bench_sim import random_designs
+from servobot_sim.config import ConfigError
+from servobot_sim.conversions import make_request, parse_request
+from servobot_sim.design import load_design
+from servobot_sim.gaits import load_gait_table
+from servobot_sim.sensor_base import load_sensor_base
+
+
+def edited(tmp_path, source, name, edit):
+    data = yaml.safe_load(source.read_text())
+    edit(data)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_obstacle_outside_the_arena(tmp_path):
+    path = edited(tmp_path, PARAMS / 'environments' / 'central_mountain.yaml', 'env.yaml',
+                  lambda d: d['obstacles'].__setitem__(3, [295, 150]))
+    with pytest.raises(ConfigError) as error:
+        load_arena(path)
+    assert 'env.yaml' in str(error.value)
+    assert error.value.field == 'obstacles[3]' and error.value.value == [295.0, 150.0]
+
+
+def test_gait_table_without_16_gaits(tmp_path):
+    path = edited(tmp_path, PARAMS / 'gaits.yaml', 'gaits.yaml', lambda d: d['gaits'].pop())
+    with pytest.raises(ConfigError, match='exactly 16 gaits') as error:
+        load_gait_table(path)
+    assert error.value.field == 'gaits' and str(path) in str(error.value)
+
+
+def test_negative_noise_and_unknown_gait_key(tmp_path):
+    path = edited(tmp_path, PARAMS / 'gaits.yaml', 'gaits.yaml',
+                  lambda d: d['gaits'][4].__setitem__('turn_noise_deg', -1))
+    with pytest.raises(ConfigError) as error:
+        load_gait_table(path)
+    assert error.value.field == 'gaits[4].turn_noise_deg' and error.value.value == -1
+    path = edited(tmp_path, PARAMS / 'gaits.yaml', 'gaits2.yaml',
+                  lambda d: d['gaits'][0].__setitem__('speed', 3))
+    with pytest.raises(ConfigError, match='unknown key') as error:
+        load_gait_table(path)
+    assert error.value.field == 'gaits[0].speed'
+
+
+def test_negative_range_in_a_design(tmp_path):
+    path = edited(tmp_path, PARAMS / 'designs' / 'example_design.yaml', 'design.yaml',
+                  lambda d: d['design']['sensors'][8].__setitem__('range_cm', -5.0))
+    with pytest.raises(ConfigError) as error:
+        load_design(path)
+    assert error.value.field == 'design.sensors[8].range_cm' and error.value.value == -5.0
+
+
+def test_unknown_key_in_sensor_base_and_environment(tmp_path):
+    path = edited(tmp_path, PARAMS / 'sensor_base.yaml', 'base.yaml',
+                  lambda d: d.__setitem__('tactile_length_cm', 4))
+    with pytest.raises(ConfigError, match='unknown key') as error:
+        load_sensor_base(path)
+    assert error.value.field == 'tactile_length_cm'
+    path = edited(tmp_path, PARAMS / 'environments' / 'open_arena.yaml', 'env.yaml',
+                  lambda d: d['start'].__setitem__('heading_deg', 0))
+    with pytest.raises(ConfigError) as error:
+        load_arena(path)
+    assert error.value.field == 'start.heading_deg'
+
+
+def test_malformed_and_missing_files(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('gaits: [1, 2\n')
+    with pytest.raises(ConfigError, match='not valid YAML'):
+        load_gait_table(bad)
+    with pytest.raises(ConfigError, match='cannot be read'):
+        load_arena(tmp_path / 'missing.yaml')
+
+
+def test_negative_light_range_choices(tmp_path):
+    path = edited(tmp_path, PARAMS / 'sensor_base.yaml', 'base.yaml',
+                  lambda d: d.__setitem__('max_light_range_cm', -434))
+    with pytest.raises(ConfigError) as error:
+        load_sensor_base(path)
+    assert error.value.field == 'max_light_range_cm' and error.value.value == -434.0
+
+
+@pytest.fixture
+def request_parts():
+    rng = np.random.default_rng(3)
+    scenario = scenario_for('central_mountain')
+    designs = random_designs(rng, 4)
+    seeds = rng.integers(0, 2**63, (4, 3), dtype=np.uint64)
+    return designs, seeds, scenario
+
+
+def test_request_round_trip(request_parts):
+    designs, seeds, scenario = request_parts
+    parsed, parsed_seeds, parsed_scenario = parse_request(make_request(designs, seeds, scenario))
+    np.testing.assert_array_equal(parsed.enabled, designs.enabled)
+    np.testing.assert_array_equal(parsed.heading_deg, designs.heading_deg)
+    np.testing.assert_array_equal(parsed.rule_gait, designs.rule_gait)
+    np.testing.assert_array_equal(parsed_seeds, seeds)
+    np.testing.assert_array_equal(parsed_scenario.arena.obstacles, scenario.arena.obstacles)
+    np.testing.assert_array_equal(parsed_scenario.gaits.table, scenario.gaits.table)
+    assert parsed_scenario.fitness == scenario.fitness
+
+
+@pytest.mark.parametrize('field, corrupt', [
+    ('sensor_heading_deg', lambda r: r.sensor_heading_deg.pop()),
+    ('rule_gait', lambda r: r.rule_gait.__setitem__(5, 16)),
+    ('sensor_heading_deg', lambda r: r.sensor_heading_deg.__setitem__(2, math.nan)),
+    ('seeds', lambda r: r.seeds.pop()),
+    ('gait_table.turn_deg', lambda r: r.gait_table.turn_deg.pop()),
+    ('arena.obstacle_*_cm', lambda r: r.arena.obstacle_max_x_cm.pop()),
+    ('arena.width_cm', lambda r: setattr(r.arena, 'width_cm', -3.0)),
+    ('fitness.trial_combine', lambda r: setattr(r.fitness, 'trial_combine', 9)),
+    ('sensor_enabled', lambda r: r.sensor_enabled.pop()),
+])
+def test_malformed_requests_name_the_field(request_parts, field, corrupt):
+    request = make_request(*request_parts)
+    corrupt(request)
+    with pytest.raises(ConfigError) as error:
+        parse_request(request)
+    assert error.value.field.startswith(field.split('[')[0]), error.value
