@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The main job: evolve a ServoBot with params/evolve.yaml (set-up included).
+#   scripts/evolve.sh [--ros-args -p generations:=50 -p run_name:=quick ...]
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+"$ROOT/scripts/setup.sh" >&2
+# shellcheck disable=SC1091
+. "$ROOT/scripts/env.sh"
+cd "$ROOT"
+if [ "${1:-}" = --ros-args ]; then shift; fi
+exec "$ROOT/install/servobot_ga/lib/servobot_ga/coordinator" \
+  --ros-args --params-file "$ROOT/params/evolve.yaml" "$@"

@@ -1,0 +1,248 @@
+"""
+The GA coordinator: evolves ServoBot designs, scoring each generation on workers.
+
+    ros2 run servobot_ga coordinator --ros-args --params-file params/evolve.yaml
+
+The generation loop runs in `Coordinator.run`, outside any callback; the
+Dispatcher spins the executor while the workers' answers come in.
+"""
+
+import pathlib
+import re
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from servobot_msgs.msg import GenerationStats
+from servobot_sim.config import ConfigError, load_yaml
+from servobot_sim.conversions import design_to_msg
+from servobot_sim.evaluation import load_scenario
+from servobot_sim.fitness import FitnessSettings, RULE_PRIORITY, TRIAL_COMBINE
+from servobot_sim.ros_params import declare
+
+from servobot_ga.dispatch import Dispatcher, NoWorkersError
+from servobot_ga.evolution import GASettings, GeneticAlgorithm
+from servobot_ga.generation import generation_problem
+from servobot_ga.genome import decode, GenomeLayout
+from servobot_ga.local_workers import LocalWorkers
+from servobot_ga.run_folder import RunFolder
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class Coordinator(Node):
+    """Declare and check every parameter, then evolve in run()."""
+
+    def __init__(self):
+        super().__init__('coordinator')
+        self.p = self._declare_parameters()
+        p = self.p
+        self.settings = GASettings(
+            population_size=p['population_size'], generations=p['generations'],
+            elitism=p['elitism'], crossover_rate=p['crossover_rate'],
+            rule_mutation_rate=p['rule_mutation_rate'],
+            mutation_rate_after_success=p['mutation_rate_after_success'],
+            mutation_rate_before_success=p['mutation_rate_before_success'])
+        self.settings.validate('coordinator parameters')
+        fitness = FitnessSettings(
+            sensor_off_weight=p['sensor_off_weight'], time_weight=p['time_weight'],
+            goal_bonus=p['goal_bonus'], distance_weight=p['distance_weight'],
+            failure_reference_cm=p['failure_reference_cm'],
+            trial_combine=p['trial_combine'], rule_priority=p['rule_priority'])
+        self.scenario = load_scenario(p['environment_file'], p['gaits_file'],
+                                      p['sensor_base_file'], fitness, p['trials'],
+                                      p['max_steps'])
+        base = self.scenario.sensor_base
+        self.layout = GenomeLayout(max_light_range_cm=base.max_light_range_cm)
+        if base.light_range_choices != 2 ** self.layout.range_bits:
+            raise ConfigError(p['sensor_base_file'], 'light_range_choices',
+                              base.light_range_choices,
+                              f'the genome encodes {2 ** self.layout.range_bits} choices')
+        self.max_fitness = fitness.max_fitness(p['max_steps'])
+        run_name = p['run_name'] or f'{self.scenario.arena.name}_seed{p["seed"]}'
+        if not re.fullmatch(r'[A-Za-z0-9_.-]+', run_name):
+            raise ConfigError('coordinator parameters', 'run_name', run_name,
+                              'may hold only letters, digits, _ . -')
+        self.run_name = run_name
+        self.folder = RunFolder(pathlib.Path(p['output_dir']).expanduser() / run_name)
+        self.folder.create(p['resume'], p)
+        self.ga = GeneticAlgorithm(self.settings, p['seed'], self.layout)
+        if p['resume']:
+            self.ga.load_state_dict(self.folder.load_checkpoint())
+            self.folder.write_stats(self.ga.logbook)
+            self.get_logger().info(f'resumed {self.folder.path} at generation '
+                                   f'{self.ga.generation}')
+        self.stats_pub = self.create_publisher(GenerationStats, 'generation_stats', LATCHED)
+        self.executor_ = SingleThreadedExecutor()
+        self.executor_.add_node(self)
+        self.dispatcher = Dispatcher(self, self.executor_, p['request_timeout_s'],
+                                     p['no_worker_timeout_s'], p['batches_per_worker'])
+        self.local_workers = LocalWorkers(p['local_workers'], str(self.folder.path), run_name) \
+            if p['local_workers'] else None
+
+    def _declare_parameters(self):
+        d = {}
+
+        def add(name, default, description, lo=None, hi=None):
+            d[name] = declare(self, name, default, description, lo, hi)
+
+        add('environment_file', 'params/environments/central_mountain.yaml',
+            'Environment YAML (params/environments/).')
+        add('gaits_file', 'params/gaits.yaml', 'Gait table YAML.')
+        add('sensor_base_file', 'params/sensor_base.yaml', 'Sensor base geometry YAML.')
+        add('output_dir', 'results', 'Folder that holds one sub-folder per run.')
+        add('run_name', '', "Name of this run's folder; empty: <environment>_seed<seed>.")
+        add('resume', False, 'Continue the run in the run folder from its checkpoint.')
+        add('seed', 1, 'Run seed: initial population, GA choices, jitter and trial seeds.',
+            0, 2**63 - 1)
+        add('population_size', 256, 'Individuals per generation (paper: 256).', 2, 1000000)
+        add('generations', 512, 'Generations to run (paper: 512).', 1, 10000000)
+        add('elitism', 1, 'Best individuals copied unchanged (paper: 1).', 0, 1000000)
+        add('crossover_rate', 1.0, 'Probability that a pair of parents is crossed '
+            '(paper: unstated, always).', 0.0, 1.0)
+        add('rule_mutation_rate', 0.01, 'Bit-flip rate of rule (gait) bits (paper: 1%).',
+            0.0, 1.0)
+        add('mutation_rate_after_success', 0.01, 'Bit-flip rate of other bits when any '
+            'individual of the generation reached the goal (paper: 1%).', 0.0, 1.0)
+        add('mutation_rate_before_success', 0.06, 'Bit-flip rate of other bits when none '
+            'reached the goal (paper: 6%).', 0.0, 1.0)
+        add('trials', 3, 'Trials per individual from random starts (paper: 3).', 1, 1000)
+        add('max_steps', 300, 'Steps per trial (paper: 300).', 1, 100000)
+        add('sensor_off_weight', 50.0, 'Fitness per sensor off on success (paper: 50).',
+            0.0, 1e9)
+        add('time_weight', 50.0, 'Fitness per unused step on success (paper: 50).', 0.0, 1e9)
+        add('goal_bonus', 0.0, 'Fitness added on success (paper: unstated; 0 gives its '
+            'maxima).', -1e9, 1e9)
+        add('distance_weight', 20.0, 'Fitness per cm closer on failure (paper: 20).', 0.0, 1e9)
+        add('failure_reference_cm', 424.0, 'Distance scoring 0 on failure (paper: 424).',
+            0.0, 1e6)
+        add('trial_combine', 'mean', 'How the trials of an individual combine: mean, min '
+            'or max (paper: unstated).')
+        add('rule_priority', 'lowest_index', 'Rule that wins when several fire: '
+            'lowest_index (tactile first) or highest_index (paper: unstated).')
+        add('local_workers', 2, 'Worker processes this coordinator starts and stops '
+            'itself; 0 uses only workers already on the domain.', 0, 256)
+        add('request_timeout_s', 10.0, 'A request unanswered this long goes to another '
+            'worker (s).', 0.1, 3600.0)
+        add('no_worker_timeout_s', 60.0, 'With no worker for this long, checkpoint and exit '
+            '(s).', 0.1, 86400.0)
+        add('batches_per_worker', 2, 'Requests per worker and generation.', 1, 1000)
+        add('checkpoint_every', 10, 'Generations between checkpoints.', 1, 1000000)
+        add('plot_every', 50, 'Generations between updates of fitness.png.', 1, 1000000)
+        for name, choices in (('trial_combine', TRIAL_COMBINE), ('rule_priority', RULE_PRIORITY)):
+            if d[name] not in choices:
+                raise ConfigError('coordinator parameters', name, d[name],
+                                  f'must be one of {", ".join(choices)}')
+        return d
+
+    def run(self):
+        """Evolve until the last generation; checkpoint as configured."""
+        log = self.get_logger()
+        log.info(f'evolving {self.settings.population_size} x {self.settings.generations} '
+                 f'in {self.scenario.arena.name}, output in {self.folder.path}')
+        started = time.monotonic()
+        first_generation = self.ga.generation
+        while not self.ga.done:
+            t0 = time.monotonic()
+            problem = generation_problem(self.ga, self.scenario, self.p['seed'])
+            fitness, success, _, robot_steps = self.dispatcher.evaluate(
+                problem.designs, problem.seeds, problem.scenario)
+            record = self.ga.tell(fitness, success.sum(axis=1), robot_steps,
+                                  time.monotonic() - t0, self.max_fitness)
+            self._publish(record, problem)
+            done = self.ga.generation - first_generation
+            rate = done / (time.monotonic() - started)
+            left = (self.settings.generations - self.ga.generation) / rate
+            log.info(f'gen {record["generation"] + 1}/{self.settings.generations}  '
+                     f'best {record["best_pct"]:.1f}%  mean {record["mean_pct"]:.1f}%  '
+                     f'successes {record["successes"]}/{self.settings.population_size}  '
+                     f'{rate:.2f} gen/s  {left:.0f} s left')
+            if self.ga.generation % self.p['checkpoint_every'] == 0 or self.ga.done:
+                self.checkpoint()
+            if self.ga.generation % self.p['plot_every'] == 0 or self.ga.done:
+                self.folder.write_plot(self.ga.logbook, self.run_name)
+        log.info(f'finished in {time.monotonic() - started:.1f} s; best design in '
+                 f'{self.folder.best_design}')
+
+    def _publish(self, record, problem):
+        genome, fitness = self.ga.current_best
+        designs = decode(genome[None, :], self.layout)
+        self.folder.append_stats(record)
+        self.folder.write_best_design(designs, {
+            'run': self.run_name, 'generation': record['generation'],
+            'fitness': record['best'], 'fitness_pct': round(record['best_pct'], 3),
+            'trials_reached_target': record['best_successes'],
+            'environment': self.p['environment_file'],
+            'rule_priority': self.p['rule_priority']})
+        msg = GenerationStats()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.run_id = self.run_name
+        msg.generation = record['generation']
+        msg.best_fitness = record['best']
+        msg.mean_fitness = record['mean']
+        msg.std_fitness = record['std']
+        msg.min_fitness = record['min']
+        msg.max_possible_fitness = float(self.max_fitness)
+        msg.successes = record['successes']
+        msg.best_design = design_to_msg(designs)
+        msg.robot_steps = record['robot_steps']
+        msg.wall_time_s = record['wall_time_s']
+        self.stats_pub.publish(msg)
+
+    def checkpoint(self):
+        self.folder.save_checkpoint(self.ga.state_dict())
+
+    def close(self):
+        if self.local_workers is not None:
+            self.local_workers.close()
+            self.local_workers = None
+
+
+def check_params_files(argv):
+    """Fail early, naming the file, when a --params-file is missing or malformed YAML."""
+    for flag, value in zip(argv, argv[1:]):
+        if flag == '--params-file':
+            load_yaml(value)
+
+
+def main(args=None):
+    argv = sys.argv if args is None else args
+    try:
+        check_params_files(argv)
+    except ConfigError as error:
+        print(f'error: {error}', file=sys.stderr)
+        sys.exit(2)
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = Coordinator()
+        node.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        if node is not None:
+            node.checkpoint()
+            print(f'interrupted: checkpoint of generation {node.ga.generation} in '
+                  f'{node.folder.checkpoint}; resume with resume:=true', file=sys.stderr)
+        code = 130
+    except NoWorkersError as error:
+        node.checkpoint()
+        print(f'error: {error}; checkpoint of generation {node.ga.generation} in '
+              f'{node.folder.checkpoint}', file=sys.stderr)
+        code = 3
+    except ValueError as error:
+        print(f'error: {error}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
+
+
+if __name__ == '__main__':
+    main()

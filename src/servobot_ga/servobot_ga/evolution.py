@@ -1,0 +1,195 @@
+"""
+The paper's generational GA as an ask/tell loop, with a DEAP-style logbook.
+
+    ga = GeneticAlgorithm(settings, seed)
+    while not ga.done:
+        genomes = ga.ask()
+        ga.tell(fitness, successes, robot_steps)     # one generation
+
+A checkpoint (state_dict) holds the population, the best design so far, the
+logbook and the generator's state, so a resumed run continues exactly.
+"""
+
+import dataclasses
+import json
+
+import numpy as np
+from servobot_sim.sensor_base import NUM_SENSORS, SENSOR_NAMES
+
+from servobot_ga.genome import decode, GenomeLayout
+from servobot_ga.operators import bit_flip_mutation, roulette_select, segment_crossover
+
+_MASK64 = (1 << 64) - 1
+
+
+@dataclasses.dataclass(frozen=True)
+class GASettings:
+    """Sizes and rates, with the paper's values as defaults."""
+
+    population_size: int = 256
+    generations: int = 512
+    elitism: int = 1
+    crossover_rate: float = 1.0
+    rule_mutation_rate: float = 0.01
+    mutation_rate_after_success: float = 0.01
+    mutation_rate_before_success: float = 0.06
+
+    def validate(self, source='GA settings'):
+        from servobot_sim.config import ConfigError
+        if self.population_size < 2:
+            raise ConfigError(source, 'population_size', self.population_size, 'must be >= 2')
+        if self.generations < 1:
+            raise ConfigError(source, 'generations', self.generations, 'must be >= 1')
+        if not 0 <= self.elitism < self.population_size:
+            raise ConfigError(source, 'elitism', self.elitism,
+                              f'must be in 0..{self.population_size - 1}')
+        for name in ('crossover_rate', 'rule_mutation_rate', 'mutation_rate_after_success',
+                     'mutation_rate_before_success'):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ConfigError(source, name, value, 'must be within 0-1')
+
+
+def _mix64(x):
+    """Return splitmix64's finaliser of uint64 array x (a strong 64-bit hash)."""
+    x = np.asarray(x, dtype=np.uint64)
+    with np.errstate(over='ignore'):
+        x = x + np.uint64(0x9E3779B97F4A7C15)
+        x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+def trial_seeds(run_seed, generation, individuals, trials):
+    """
+    Return the (len(individuals), trials) seeds of one generation's trials.
+
+    Each seed is a hash of (run seed, generation, individual, trial) alone, so a
+    result never depends on which worker ran it, in what order, or on a resume.
+    """
+    ind = np.asarray(individuals, dtype=np.uint64)[:, None]
+    trial = np.arange(trials, dtype=np.uint64)[None, :]
+    h = _mix64(np.uint64(run_seed & _MASK64))
+    h = _mix64(h ^ np.uint64(generation))
+    h = _mix64(h ^ ind)
+    return _mix64(h ^ trial)
+
+
+def generation_rng(run_seed, generation):
+    """Return the generator of a generation's obstacle jitter."""
+    return np.random.default_rng([run_seed & _MASK64, generation, 0x6A177E12])
+
+
+class GeneticAlgorithm:
+    """Roulette selection, per-set single-point crossover, adaptive bit-flip mutation."""
+
+    def __init__(self, settings, seed, layout=GenomeLayout()):
+        settings.validate()
+        self.settings = settings
+        self.layout = layout
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(np.random.SeedSequence(self.seed))
+        self.generation = 0
+        self.population = self.rng.integers(
+            0, 2, size=(settings.population_size, layout.length), dtype=np.uint8)
+        self.logbook = []
+        self.best_genome = None
+        self.best_fitness = -np.inf
+        self.segments = layout.segments()
+        self.rule_mask = layout.rule_mask()
+
+    @property
+    def done(self):
+        return self.generation >= self.settings.generations
+
+    def ask(self):
+        """Return the genomes of the current generation, to be evaluated."""
+        return self.population
+
+    def tell(self, fitness, successes, robot_steps=0, wall_time_s=0.0, max_fitness=1.0):
+        """
+        Record the current generation's fitness and breed the next generation.
+
+        successes[i] is the number of trials of individual i that reached the
+        target. Returns the generation's logbook record.
+        """
+        fitness = np.asarray(fitness, dtype=np.float64)
+        successes = np.asarray(successes)
+        n = self.settings.population_size
+        if fitness.shape != (n,) or successes.shape != (n,):
+            raise ValueError(f'tell needs {n} fitness values and successes')
+        order = np.argsort(-fitness, kind='stable')
+        best = int(order[0])
+        best_design = decode(self.population[best:best + 1], self.layout)
+        if fitness[best] > self.best_fitness:
+            self.best_fitness = float(fitness[best])
+            self.best_genome = self.population[best].copy()
+        record = {
+            'generation': self.generation,
+            'best': float(fitness[best]),
+            'mean': float(fitness.mean()),
+            'std': float(fitness.std()),
+            'min': float(fitness.min()),
+            'best_pct': 100.0 * float(fitness[best]) / max_fitness,
+            'mean_pct': 100.0 * float(fitness.mean()) / max_fitness,
+            'successes': int((successes > 0).sum()),
+            'best_successes': int(successes[best]),
+            'best_sensors': int(best_design.enabled.sum()),
+            'best_sensor_names': '+'.join(
+                SENSOR_NAMES[k] for k in range(NUM_SENSORS) if best_design.enabled[0, k]),
+            'robot_steps': int(robot_steps),
+            'wall_time_s': float(wall_time_s),
+        }
+        self.logbook.append(record)
+        self.current_best = (self.population[best].copy(), float(fitness[best]))
+        self.population = self._breed(fitness, order, any_success=bool((successes > 0).any()))
+        self.generation += 1
+        return record
+
+    def _breed(self, fitness, order, any_success):
+        s = self.settings
+        n = s.population_size
+        elite = self.population[order[:s.elitism]]
+        children_needed = n - s.elitism
+        pairs = (children_needed + 1) // 2
+        parents = roulette_select(fitness, 2 * pairs, self.rng)
+        child_a, child_b = segment_crossover(self.population[parents[:pairs]],
+                                             self.population[parents[pairs:]],
+                                             self.segments, s.crossover_rate, self.rng)
+        children = np.concatenate([child_a, child_b])[:children_needed]
+        other_rate = s.mutation_rate_after_success if any_success \
+            else s.mutation_rate_before_success
+        rates = np.where(self.rule_mask, s.rule_mutation_rate, other_rate)
+        children = bit_flip_mutation(children, rates, self.rng)
+        return np.concatenate([elite, children])
+
+    def state_dict(self):
+        """Return everything needed to resume: population, best, logbook, RNG state."""
+        return {
+            'generation': np.array(self.generation),
+            'seed': np.array(self.seed),
+            'population': self.population,
+            'best_genome': (self.best_genome if self.best_genome is not None
+                            else np.zeros(0, dtype=np.uint8)),
+            'best_fitness': np.array(self.best_fitness),
+            'logbook': np.array(json.dumps(self.logbook)),
+            'rng_state': np.array(json.dumps(self.rng.bit_generator.state)),
+            'settings': np.array(json.dumps(dataclasses.asdict(self.settings))),
+        }
+
+    def load_state_dict(self, state):
+        if int(state['seed']) != self.seed:
+            raise ValueError(f'checkpoint is of seed {int(state["seed"])}, not {self.seed}')
+        saved = json.loads(str(state['settings']))
+        # A resumed run may be given more (or fewer) generations; nothing else may change.
+        changed = {k: (saved.get(k), v) for k, v in dataclasses.asdict(self.settings).items()
+                   if k != 'generations' and saved.get(k) != v}
+        if changed:
+            raise ValueError(f'checkpoint was made with other GA settings (saved, now): {changed}')
+        self.generation = int(state['generation'])
+        self.population = np.array(state['population'], dtype=np.uint8)
+        best = np.array(state['best_genome'], dtype=np.uint8)
+        self.best_genome = best if best.size else None
+        self.best_fitness = float(state['best_fitness'])
+        self.logbook = json.loads(str(state['logbook']))
+        self.rng.bit_generator.state = json.loads(str(state['rng_state']))

@@ -1,0 +1,129 @@
+"""
+The paper's 212-bit chromosome and its decoding into robot designs.
+
+Layout (bit 0 first; every number is stored most significant bit first):
+
+    bits   0- 11   12 x 1  sensor i on/off, in the fixed sensor order
+    bits  12-119   12 x 9  sensor i heading, v * 360/512 degrees (full circle)
+    bits 120-159    8 x 5  light range of sensors 4-11, (v + 1) * 434/32 cm
+    bits 160-211   13 x 4  gait of rule i, rule 12 being the default gait
+
+The paper says both "212 bits" and "12 sets of 5 bits" for the ranges; 12 sets
+of 5 would make 232 bits. Only the 8 light sensors have a range (the tactile
+reach is fixed), and 8 x 5 = 40 is the number of range bits the paper itself
+states, so this layout is the one that adds up to 212.
+"""
+
+import dataclasses
+
+import numpy as np
+from servobot_sim.design import DesignBatch
+from servobot_sim.sensor_base import LIGHT_SENSORS, NUM_RULES, NUM_SENSORS
+
+
+@dataclasses.dataclass(frozen=True)
+class GenomeLayout:
+    """Bit widths of the chromosome's fields and how they decode."""
+
+    heading_bits: int = 9
+    range_bits: int = 5
+    gait_bits: int = 4
+    max_light_range_cm: float = 434.0
+
+    @property
+    def enabled_slice(self):
+        return slice(0, NUM_SENSORS)
+
+    @property
+    def heading_slice(self):
+        start = NUM_SENSORS
+        return slice(start, start + NUM_SENSORS * self.heading_bits)
+
+    @property
+    def range_slice(self):
+        start = self.heading_slice.stop
+        return slice(start, start + len(LIGHT_SENSORS) * self.range_bits)
+
+    @property
+    def gait_slice(self):
+        start = self.range_slice.stop
+        return slice(start, start + NUM_RULES * self.gait_bits)
+
+    @property
+    def length(self):
+        return self.gait_slice.stop
+
+    def segments(self):
+        """
+        Return the (start, stop) of each "set of bits", the unit of crossover.
+
+        1 set of 12 on/off bits, 12 sets of heading bits, 8 of range bits and 13 of
+        gait bits: 34 sets.
+        """
+        out = [(0, NUM_SENSORS)]
+        for field, count, width in ((self.heading_slice, NUM_SENSORS, self.heading_bits),
+                                    (self.range_slice, len(LIGHT_SENSORS), self.range_bits),
+                                    (self.gait_slice, NUM_RULES, self.gait_bits)):
+            out += [(field.start + i * width, field.start + (i + 1) * width)
+                    for i in range(count)]
+        return out
+
+    def rule_mask(self):
+        """Return a bool mask of the rule (gait) bits, which mutate at their own rate."""
+        mask = np.zeros(self.length, dtype=bool)
+        mask[self.gait_slice] = True
+        return mask
+
+    def range_cm(self, code):
+        return (np.asarray(code) + 1) * (self.max_light_range_cm / 2 ** self.range_bits)
+
+    def heading_deg(self, code):
+        return np.asarray(code) * (360.0 / 2 ** self.heading_bits)
+
+
+def _to_int(bits, width):
+    """Read the last axis of bits (..., k * width) as k big-endian integers."""
+    shaped = bits.reshape(bits.shape[:-1] + (-1, width)).astype(np.int64)
+    return shaped @ (1 << np.arange(width - 1, -1, -1, dtype=np.int64))
+
+
+def _to_bits(values, width):
+    values = np.asarray(values, dtype=np.int64)
+    bits = (values[..., None] >> np.arange(width - 1, -1, -1)) & 1
+    return bits.reshape(values.shape[:-1] + (-1,)).astype(np.uint8)
+
+
+def decode(genomes, layout=GenomeLayout()):
+    """Decode genomes (P, 212) of 0/1 into a DesignBatch of P designs."""
+    genomes = np.asarray(genomes)
+    if genomes.ndim != 2 or genomes.shape[1] != layout.length:
+        raise ValueError(f'genomes must have shape (P, {layout.length}), not {genomes.shape}')
+    n = len(genomes)
+    ranges = np.zeros((n, NUM_SENSORS))
+    ranges[:, LIGHT_SENSORS] = layout.range_cm(
+        _to_int(genomes[:, layout.range_slice], layout.range_bits))
+    return DesignBatch(
+        enabled=genomes[:, layout.enabled_slice].astype(bool),
+        heading_deg=layout.heading_deg(_to_int(genomes[:, layout.heading_slice],
+                                               layout.heading_bits)),
+        range_cm=ranges,
+        rule_gait=_to_int(genomes[:, layout.gait_slice], layout.gait_bits))
+
+
+def encode(designs, layout=GenomeLayout()):
+    """
+    Encode a DesignBatch into genomes; headings and ranges round to the nearest code.
+
+    decode(encode(d)) == d for every design that decode can produce.
+    """
+    heading_code = np.rint(np.mod(designs.heading_deg, 360.0) / 360.0
+                           * 2 ** layout.heading_bits).astype(np.int64) % 2 ** layout.heading_bits
+    step = layout.max_light_range_cm / 2 ** layout.range_bits
+    range_code = np.clip(np.rint(designs.range_cm[:, LIGHT_SENSORS] / step) - 1, 0,
+                         2 ** layout.range_bits - 1).astype(np.int64)
+    return np.concatenate([
+        designs.enabled.astype(np.uint8),
+        _to_bits(heading_code, layout.heading_bits),
+        _to_bits(range_code, layout.range_bits),
+        _to_bits(designs.rule_gait, layout.gait_bits),
+    ], axis=1)

@@ -1,0 +1,49 @@
+"""GA operators on whole populations (numpy arrays) with an explicit Generator."""
+
+import numpy as np
+
+
+def roulette_select(fitness, count, rng):
+    """
+    Pick `count` parent indices with probability proportional to fitness.
+
+    Fitness below zero is shifted up to zero first; a population whose fitness
+    is all zero (or all equal after the shift) is selected uniformly.
+    """
+    fitness = np.asarray(fitness, dtype=np.float64)
+    weights = fitness - min(0.0, fitness.min())
+    total = weights.sum()
+    if not np.isfinite(total) or total <= 0.0:
+        return rng.integers(0, len(fitness), size=count)
+    return rng.choice(len(fitness), size=count, p=weights / total)
+
+
+def segment_crossover(parents_a, parents_b, segments, rate, rng):
+    """
+    Single-point crossover within every set of bits, for pairs of parents.
+
+    For each pair (with probability `rate`) and each segment (start, stop) a cut
+    point c is drawn in [start + 1, stop - 1]; the first child takes a's bits
+    before c and b's from c on, the second child the reverse.
+    """
+    pairs = len(parents_a)
+    child_a = parents_a.copy()
+    child_b = parents_b.copy()
+    crossing = rng.random(pairs) < rate
+    positions = np.arange(parents_a.shape[1])
+    take_b = np.zeros(parents_a.shape, dtype=bool)
+    for start, stop in segments:
+        cut = rng.integers(start + 1, stop, size=pairs) if stop - start > 1 \
+            else np.full(pairs, stop)
+        in_segment = (positions >= start) & (positions < stop)
+        take_b |= in_segment[None, :] & (positions[None, :] >= cut[:, None])
+    take_b &= crossing[:, None]
+    child_a[take_b] = parents_b[take_b]
+    child_b[take_b] = parents_a[take_b]
+    return child_a, child_b
+
+
+def bit_flip_mutation(genomes, rates, rng):
+    """Flip each bit with its own probability; rates broadcasts over the bit axis."""
+    flips = rng.random(genomes.shape) < rates
+    return genomes ^ flips.astype(genomes.dtype)
