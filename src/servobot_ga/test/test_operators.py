@@ -1,0 +1,139 @@
+"""GA operators on whole populations, the ask/tell loop, seeds and checkpoints."""
+
+import numpy as np
+import pytest
+from servobot_sim.config import ConfigError
+
+from servobot_ga.evolution import GASettings, GeneticAlgorithm, trial_seeds
+from servobot_ga.genome import GenomeLayout
+from servobot_ga.operators import bit_flip_mutation, roulette_select, segment_crossover
+
+
+def test_roulette_is_proportional_to_fitness():
+    rng = np.random.default_rng(1)
+    picks = roulette_select(np.array([1.0, 3.0, 0.0, 6.0]), 100000, rng)
+    share = np.bincount(picks, minlength=4) / 100000
+    np.testing.assert_allclose(share, [0.1, 0.3, 0.0, 0.6], atol=0.01)
+
+
+def test_roulette_with_all_zero_fitness_is_uniform():
+    rng = np.random.default_rng(2)
+    picks = roulette_select(np.zeros(5), 50000, rng)
+    np.testing.assert_allclose(np.bincount(picks, minlength=5) / 50000, 0.2, atol=0.01)
+
+
+def test_roulette_shifts_negative_fitness():
+    picks = roulette_select(np.array([-2.0, -1.0]), 30000, np.random.default_rng(3))
+    assert 0.6 < np.mean(picks == 1) <= 1.0
+
+
+def test_crossover_cuts_once_inside_every_set():
+    rng = np.random.default_rng(5)
+    segments = GenomeLayout().segments()
+    a = np.zeros((50, 212), dtype=np.uint8)
+    b = np.ones((50, 212), dtype=np.uint8)
+    child_a, child_b = segment_crossover(a, b, segments, 1.0, rng)
+    np.testing.assert_array_equal(child_a + child_b, 1)  # complementary children
+    for start, stop in segments:
+        part = child_a[:, start:stop]
+        # a's bits (0) first, then b's bits (1): one cut, strictly inside the set.
+        assert np.all(np.diff(part.astype(int), axis=1) >= 0)
+        assert np.all(part[:, 0] == 0) and np.all(part[:, -1] == 1)
+
+
+def test_crossover_rate_zero_copies_the_parents():
+    rng = np.random.default_rng(6)
+    a = rng.integers(0, 2, (10, 212), dtype=np.uint8)
+    b = rng.integers(0, 2, (10, 212), dtype=np.uint8)
+    child_a, child_b = segment_crossover(a, b, GenomeLayout().segments(), 0.0, rng)
+    np.testing.assert_array_equal(child_a, a)
+    np.testing.assert_array_equal(child_b, b)
+
+
+def test_mutation_rates_per_bit():
+    rng = np.random.default_rng(7)
+    layout = GenomeLayout()
+    rates = np.where(layout.rule_mask(), 0.01, 0.06)
+    genomes = np.zeros((20000, 212), dtype=np.uint8)
+    flipped = bit_flip_mutation(genomes, rates, rng)
+    assert flipped[:, layout.gait_slice].mean() == pytest.approx(0.01, abs=0.001)
+    assert flipped[:, :160].mean() == pytest.approx(0.06, abs=0.002)
+
+
+def run_generations(ga, generations, fitness_of):
+    records = []
+    for _ in range(generations):
+        fitness, successes = fitness_of(ga.ask())
+        records.append(ga.tell(fitness, successes, max_fitness=212.0))
+    return records
+
+
+def ones_fitness(genomes):
+    return genomes.sum(axis=1).astype(float), (genomes.sum(axis=1) > 150).astype(int)
+
+
+def test_elitism_keeps_the_best_unchanged():
+    ga = GeneticAlgorithm(GASettings(population_size=20, generations=5), seed=3)
+    population = ga.ask().copy()
+    fitness, successes = ones_fitness(population)
+    ga.tell(fitness, successes)
+    np.testing.assert_array_equal(ga.ask()[0], population[np.argmax(fitness)])
+
+
+def test_the_ga_climbs_onemax():
+    ga = GeneticAlgorithm(GASettings(population_size=40, generations=60), seed=8)
+    records = run_generations(ga, 60, ones_fitness)
+    assert records[-1]['best'] > records[0]['best'] + 20
+    assert all(b['best'] >= a['best'] for a, b in zip(records, records[1:]))  # elitism
+    assert ga.done
+
+
+def test_mutation_rate_switches_when_someone_reaches_the_goal():
+    settings = GASettings(population_size=400, generations=2, crossover_rate=0.0,
+                          mutation_rate_before_success=0.5, mutation_rate_after_success=0.0,
+                          rule_mutation_rate=0.0, elitism=0)
+    uniform = np.ones(400)
+    ga = GeneticAlgorithm(settings, seed=1)
+    before = ga.ask().copy()
+    ga.tell(uniform, np.zeros(400))
+    # Every child is a copy of a parent mutated at 50%: about half its bits differ.
+    assert 0.3 < np.mean(ga.ask()[:, :160] != before[np.newaxis, 0, :160]) < 0.7
+    ga = GeneticAlgorithm(settings, seed=1)
+    population = ga.ask().copy()
+    ga.tell(uniform, np.ones(400))
+    rows = {row.tobytes() for row in population}
+    assert all(row.tobytes() in rows for row in ga.ask())  # no mutation at all
+
+
+def test_checkpoint_resume_is_identical():
+    settings = GASettings(population_size=30, generations=20)
+    whole = GeneticAlgorithm(settings, seed=11)
+    expected = run_generations(whole, 20, ones_fitness)
+    first = GeneticAlgorithm(settings, seed=11)
+    run_generations(first, 8, ones_fitness)
+    state = {k: np.array(v) for k, v in first.state_dict().items()}
+    resumed = GeneticAlgorithm(settings, seed=11)
+    resumed.load_state_dict(state)
+    run_generations(resumed, 12, ones_fitness)
+    assert [r['best'] for r in resumed.logbook] == [r['best'] for r in expected]
+    np.testing.assert_array_equal(resumed.population, whole.population)
+    with pytest.raises(ValueError, match='seed'):
+        GeneticAlgorithm(settings, seed=12).load_state_dict(state)
+
+
+def test_trial_seeds_are_a_function_of_run_generation_individual_trial():
+    seeds = trial_seeds(1, 0, np.arange(256), 3)
+    assert seeds.shape == (256, 3) and len(np.unique(seeds)) == 768
+    np.testing.assert_array_equal(trial_seeds(1, 0, np.array([5, 2]), 3), seeds[[5, 2]])
+    assert not np.array_equal(trial_seeds(1, 1, np.arange(256), 3), seeds)
+    assert not np.array_equal(trial_seeds(2, 0, np.arange(256), 3), seeds)
+
+
+@pytest.mark.parametrize('field, value', [('population_size', 1), ('crossover_rate', 1.5),
+                                          ('rule_mutation_rate', -0.1), ('elitism', 10)])
+def test_bad_settings_name_the_field(field, value):
+    settings = dict(population_size=10)
+    settings[field] = value
+    with pytest.raises(ConfigError) as error:
+        GASettings(**settings).validate()
+    assert error.value.field == field and error.value.value == value
