@@ -1,0 +1,31 @@
+"""The set-up script: idempotent, and a broken wheel set-up says what is wrong."""
+
+import subprocess
+import sys
+
+from harness import ROOT
+
+BUILDER = '/opt/python/cp311-cp311/include/python3.11'
+
+
+def test_unmended_wheels_fail_with_a_sentence(tmp_path):
+    cmake = tmp_path / 'share' / 'std_msgs' / 'cmake'
+    cmake.mkdir(parents=True)
+    (cmake / 'export_std_msgs__rosidl_generator_pyExport.cmake').write_text(
+        f'INTERFACE_INCLUDE_DIRECTORIES "{BUILDER}"\n')
+    check = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'mend_wheels.py'),
+                            '--check', '--prefix', str(tmp_path)], capture_output=True, text=True)
+    assert check.returncode == 1
+    assert 'wheel builder' in check.stderr and 'std_msgs' in check.stderr
+    mend = subprocess.run([sys.executable, str(ROOT / 'scripts' / 'mend_wheels.py'),
+                           '--prefix', str(tmp_path)], capture_output=True, text=True)
+    assert mend.returncode == 0, mend.stderr
+    assert BUILDER not in next(cmake.iterdir()).read_text()
+
+
+def test_a_second_set_up_skips_the_installs():
+    for _ in range(2):  # the first brings the workspace up to date, the second has nothing to do
+        run = subprocess.run([str(ROOT / 'scripts' / 'setup.sh')], capture_output=True,
+                             text=True)
+        assert run.returncode == 0, run.stderr
+    assert '.venv is up to date' in run.stdout and 'install/ is up to date' in run.stdout
