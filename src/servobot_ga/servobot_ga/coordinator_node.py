@@ -25,7 +25,7 @@ from servobot_sim.ros_params import declare
 
 from servobot_ga.dispatch import Dispatcher, NoWorkersError
 from servobot_ga.evolution import GASettings, GeneticAlgorithm
-from servobot_ga.generation import generation_problem
+from servobot_ga.generation import run_generation
 from servobot_ga.genome import decode, GenomeLayout
 from servobot_ga.local_workers import LocalWorkers
 from servobot_ga.run_folder import RunFolder
@@ -147,12 +147,8 @@ class Coordinator(Node):
         started = time.monotonic()
         first_generation = self.ga.generation
         while not self.ga.done:
-            t0 = time.monotonic()
-            problem = generation_problem(self.ga, self.scenario, self.p['seed'])
-            fitness, success, _, robot_steps = self.dispatcher.evaluate(
-                problem.designs, problem.seeds, problem.scenario)
-            record = self.ga.tell(fitness, success.sum(axis=1), robot_steps,
-                                  time.monotonic() - t0, self.max_fitness)
+            record, problem = run_generation(self.ga, self.scenario, self.p['seed'],
+                                             self.dispatcher.evaluate, self.max_fitness)
             self._publish(record, problem)
             done = self.ga.generation - first_generation
             rate = done / (time.monotonic() - started)

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 from servobot_msgs.srv import EvaluateDesigns
-from servobot_sim.conversions import from_array, make_request
+from servobot_sim.conversions import from_array, make_request, scenario_messages
 
 SERVICE_TYPE = 'servobot_msgs/srv/EvaluateDesigns'
 
@@ -71,12 +71,13 @@ class Dispatcher:
                 if w.excluded_until <= now and w.client.service_is_ready()]
 
     def evaluate(self, designs, seeds, scenario):
-        """Return (fitness, trial_success, trial_steps, robot_steps) for the whole batch."""
+        """Return (fitness, trial_success, robot_steps) for the whole batch."""
         n = len(designs)
         self.discover(force=True)
         parts = max(1, len(self.workers)) * self.batches_per_worker
         bounds = np.linspace(0, n, min(n, parts) + 1).astype(int)
         chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        messages = scenario_messages(scenario)
         pending = collections.deque(range(len(chunks)))
         answers = {}
         in_flight = {}  # id(future) -> (future, worker name, chunk index, sent at)
@@ -97,7 +98,7 @@ class Dispatcher:
                         continue
                     a, b = chunks[index]
                     future = worker.client.call_async(
-                        make_request(designs[a:b], seeds[a:b], scenario))
+                        make_request(designs[a:b], seeds[a:b], scenario, messages))
                     future.add_done_callback(self._completed.append)
                     in_flight[id(future)] = (future, worker.name, index, time.monotonic())
                     worker.in_flight += 1
@@ -160,12 +161,10 @@ class Dispatcher:
     def _assemble(chunks, answers, n, trials):
         fitness = np.empty(n)
         success = np.empty((n, trials), dtype=bool)
-        steps = np.empty((n, trials), dtype=np.int64)
         robot_steps = 0
         for index, (a, b) in enumerate(chunks):
             response = answers[index]
             fitness[a:b] = from_array(response.fitness, np.float64)
             success[a:b] = from_array(response.trial_success, np.uint8).reshape(b - a, trials)
-            steps[a:b] = from_array(response.trial_steps, np.uint32).reshape(b - a, trials)
             robot_steps += response.robot_steps
-        return fitness, success, steps, robot_steps
+        return fitness, success, robot_steps

@@ -190,17 +190,27 @@ def fitness_from_msg(msg):
                            _COMBINE_NAMES[msg.trial_combine], _PRIORITY_NAMES[msg.rule_priority])
 
 
-def make_request(designs, seeds, scenario):
-    """Build an EvaluateDesigns request for designs with seeds of shape (N, trials)."""
+def scenario_messages(scenario):
+    """Return the scenario's part of a request, to be shared by every chunk of a generation."""
+    return {'arena': arena_to_msg(scenario.arena),
+            'gait_table': gait_table_to_msg(scenario.gaits),
+            'sensor_base': sensor_base_to_msg(scenario.sensor_base),
+            'fitness': fitness_to_msg(scenario.fitness)}
+
+
+def make_request(designs, seeds, scenario, messages=None):
+    """
+    Build an EvaluateDesigns request for designs with seeds of shape (N, trials).
+
+    messages: scenario_messages(scenario), when several requests share a scenario.
+    """
     request = EvaluateDesigns.Request()
     request.sensor_enabled = to_array(designs.enabled, np.uint8)
     request.sensor_heading_deg = to_array(designs.heading_deg, np.float64)
     request.sensor_range_cm = to_array(designs.range_cm, np.float64)
     request.rule_gait = to_array(designs.rule_gait, np.uint8)
-    request.arena = arena_to_msg(scenario.arena)
-    request.gait_table = gait_table_to_msg(scenario.gaits)
-    request.sensor_base = sensor_base_to_msg(scenario.sensor_base)
-    request.fitness = fitness_to_msg(scenario.fitness)
+    for field, message in (messages or scenario_messages(scenario)).items():
+        setattr(request, field, message)
     request.trials = int(scenario.trials)
     request.max_steps = int(scenario.max_steps)
     request.seeds = to_array(seeds, np.uint64)
