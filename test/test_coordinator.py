@@ -166,3 +166,17 @@ def test_environment_isolation_is_in_force():
     env = ros_env(5)
     assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST' and env['ROS_DOMAIN_ID'] == '5'
     assert time.monotonic() > 0
+
+
+def test_an_evolved_design_reaches_the_target_through_a_clear_path(procs, tmp_path):
+    environment = PARAMS / 'environments' / 'double_ridge.yaml'
+    run = run_coordinator(procs, tmp_path, 'clear_path', local_workers=2, population_size=96,
+                          generations=60, seed=3, environment_file=str(environment))
+    from harness import executable
+    assess = subprocess.run(
+        [executable('servobot_ga', 'assess'), '--design', str(run / 'best_design.yaml'),
+         '--environment', str(environment), '--starts', '10', '--seed', '5'],
+        capture_output=True, text=True, timeout=60)
+    assert assess.returncode == 0, assess.stderr
+    reached = int(assess.stdout.split('reached=')[1].split('/')[0])
+    assert reached >= 9, assess.stdout

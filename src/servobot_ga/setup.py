@@ -23,6 +23,7 @@ setup(
         'console_scripts': [
             'coordinator = servobot_ga.coordinator_node:main',
             'bench_dispatch = servobot_ga.bench_dispatch:main',
+            'assess = servobot_ga.assess:main',
         ],
     },
 )

@@ -25,6 +25,7 @@ setup(
             'simulator = servobot_sim.simulator_node:main',
             'controller = servobot_sim.controller_node:main',
             'bench_sim = servobot_sim.bench_sim:main',
+            'plot_environments = servobot_sim.plotting:main',
         ],
     },
 )

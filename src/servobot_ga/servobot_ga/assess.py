@@ -1,0 +1,73 @@
+"""
+Score a design YAML from fresh random starts, obstacles jittered anew for each.
+
+    ros2 run servobot_ga assess --design results/RUN/best_design.yaml \
+        --environment params/environments/double_ridge.yaml [--starts 100] [--seed 7]
+
+Prints how many starts reached the target, the steps they took, and the mean
+fitness as a percentage of the maximum; the last line is
+`reached=<n>/<starts> mean_steps=<n> fitness_pct=<n>`.
+"""
+
+import argparse
+import dataclasses
+import sys
+
+import numpy as np
+from servobot_sim.config import ConfigError
+from servobot_sim.design import load_design
+from servobot_sim.evaluation import evaluate_designs, load_scenario
+from servobot_sim.paths import resolve
+
+
+@dataclasses.dataclass
+class Assessment:
+    """Outcome of one design over many fresh starts."""
+
+    reached: int
+    starts: int
+    mean_steps: float
+    fitness_pct: float
+
+
+def assess(designs, scenario, starts, seed):
+    """Evaluate designs[0] from `starts` random starts, each in a freshly jittered arena."""
+    rng = np.random.default_rng(seed)
+    one_trial = dataclasses.replace(scenario, trials=1)
+    reached, steps, fitness = [], [], []
+    for _ in range(starts):
+        arena = scenario.arena.jittered(rng)
+        result = evaluate_designs(designs, rng.integers(0, 2**63, (1, 1), dtype=np.uint64),
+                                  dataclasses.replace(one_trial, arena=arena))
+        reached.append(bool(result.trial_success[0, 0]))
+        steps.append(int(result.trial_steps[0, 0]))
+        fitness.append(float(result.fitness[0]))
+    reached = np.array(reached)
+    best = scenario.fitness.max_fitness(scenario.max_steps)
+    return Assessment(int(reached.sum()), starts,
+                      float(np.mean(np.array(steps)[reached])) if reached.any() else float('nan'),
+                      100.0 * float(np.mean(fitness)) / best)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--design', required=True)
+    parser.add_argument('--environment', required=True)
+    parser.add_argument('--gaits', default='params/gaits.yaml')
+    parser.add_argument('--sensor-base', default='params/sensor_base.yaml')
+    parser.add_argument('--starts', type=int, default=100)
+    parser.add_argument('--seed', type=int, default=7)
+    args = parser.parse_args(argv)
+    try:
+        designs = load_design(resolve(args.design))
+        scenario = load_scenario(args.environment, args.gaits, args.sensor_base)
+    except ConfigError as error:
+        print(f'error: {error}', file=sys.stderr)
+        sys.exit(2)
+    result = assess(designs, scenario, args.starts, args.seed)
+    print(f'reached=%d/%d mean_steps=%.1f fitness_pct=%.1f'
+          % (result.reached, result.starts, result.mean_steps, result.fitness_pct))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,101 @@
+"""
+Pictures of arenas, paths and sensor cones with matplotlib (the paper's Figs. 1 and 5).
+
+    ros2 run servobot_sim plot_environments [--out docs/environments]
+
+writes one PNG per environment file under params/environments/.
+"""
+
+import argparse
+import math
+import pathlib
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
+from matplotlib.patches import Circle, Polygon, Rectangle, Wedge  # noqa: E402
+
+from servobot_sim.arena import load_arena  # noqa: E402
+from servobot_sim.paths import resolve  # noqa: E402
+from servobot_sim.sensor_base import KIND_TACTILE, NUM_SENSORS, SENSOR_KINDS  # noqa: E402
+
+KIND_COLOURS = {0: 'tab:blue', 1: 'tab:red', 2: 'tab:purple'}
+
+
+def draw_arena(axes, arena, title=None):
+    """Draw walls, obstacles, lights, start region and target on axes (cm)."""
+    axes.add_patch(Rectangle((0, 0), arena.width_cm, arena.height_cm, fill=False, lw=2))
+    for x0, y0, x1, y1 in arena.obstacles:
+        axes.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color='sienna', alpha=0.8))
+    j = arena.start_jitter_cm
+    sx, sy = arena.start_xy
+    axes.add_patch(Rectangle((sx - j, sy - j), 2 * j, 2 * j, fill=False, ls='--',
+                             color='green', label='start region'))
+    axes.add_patch(Circle(arena.target_xy, arena.success_radius_cm, color='green', alpha=0.25,
+                          label='target'))
+    if len(arena.ir_lights):
+        axes.scatter(*arena.ir_lights.T, marker='*', s=180, color='red', label='IR light',
+                     zorder=5)
+    if len(arena.uv_lights):
+        axes.scatter(*arena.uv_lights.T, marker='*', s=180, color='darkviolet',
+                     label='UV light', zorder=5)
+    axes.set_xlim(-5, arena.width_cm + 5)
+    axes.set_ylim(-5, arena.height_cm + 5)
+    axes.set_aspect('equal')
+    axes.set_xlabel('x (cm)')
+    axes.set_ylabel('y (cm)')
+    axes.set_title(title or arena.title or arena.name)
+
+
+def draw_robot(axes, pose, designs, sensor_base, index=0, cone_scale=1.0):
+    """Draw the robot's footprint at pose and the cones of its enabled sensors."""
+    x, y, theta = pose
+    c, s = math.cos(theta), math.sin(theta)
+    h = sensor_base.base_size_cm / 2
+    corners = [(x + c * u - s * v, y + s * u + c * v)
+               for u, v in ((h, h), (h, -h), (-h, -h), (-h, h))]
+    axes.add_patch(Polygon(corners, closed=True, fill=False, color='black', lw=1))
+    for k in range(NUM_SENSORS):
+        if not designs.enabled[index, k]:
+            continue
+        mx, my = sensor_base.mount_xy[k]
+        px, py = x + c * mx - s * my, y + s * mx + c * my
+        kind = int(SENSOR_KINDS[k])
+        reach = sensor_base.tactile_reach_cm if kind == KIND_TACTILE \
+            else designs.range_cm[index, k] * cone_scale
+        direction = math.degrees(theta) + designs.heading_deg[index, k]
+        half = sensor_base.spread_deg[k] / 2
+        axes.add_patch(Wedge((px, py), reach, direction - half, direction + half,
+                             color=KIND_COLOURS[kind], alpha=0.3))
+
+
+def draw_path(axes, path, **style):
+    axes.plot(path[:, 0], path[:, 1], **({'lw': 1.2} | style))
+
+
+def plot_environment(path, out_dir):
+    arena = load_arena(path)
+    figure, axes = plt.subplots(figsize=(4.2, 4.2), dpi=90)
+    draw_arena(axes, arena)
+    axes.legend(loc='upper left', fontsize=6, framealpha=0.8)
+    figure.tight_layout()
+    target = pathlib.Path(out_dir) / f'{arena.name}.png'
+    figure.savefig(target)
+    plt.close(figure)
+    return target
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description='Plot every environment file.')
+    parser.add_argument('--environments', default='params/environments')
+    parser.add_argument('--out', default='docs/environments')
+    args, _ = parser.parse_known_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for path in sorted(resolve(args.environments).glob('*.yaml')):
+        print(plot_environment(path, out))
+
+
+if __name__ == '__main__':
+    main()
