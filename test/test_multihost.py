@@ -18,7 +18,7 @@ from harness import (coordinator_command, log_text, new_domain_id, PARAMS, read_
 
 SUBNET = '10.213.77'
 HOSTS = ('c', 'w1', 'w2')
-RUN = dict(population_size=48, generations=6, request_timeout_s=5.0,
+RUN = dict(population_size=96, generations=40, request_timeout_s=5.0,
            environment_file=str(PARAMS / 'environments' / 'double_ridge.yaml'))
 
 
@@ -80,7 +80,7 @@ def test_three_hosts_give_the_one_host_result(procs, tmp_path, hosts):
     from servobot_sim.evaluation import load_scenario
     scenario = load_scenario(RUN['environment_file'], PARAMS / 'gaits.yaml',
                              PARAMS / 'sensor_base.yaml')
-    ga = GeneticAlgorithm(GASettings(population_size=48, generations=6), seed=1)
+    ga = GeneticAlgorithm(GASettings(population_size=96, generations=40), seed=1)
     while not ga.done:
         run_generation(ga, scenario, 1, evaluate_in_process, 15600.0)
     rows = read_stats(tmp_path / 'runs' / 'three_hosts')

@@ -65,7 +65,7 @@ def main(argv=None):
         print(f'error: {error}', file=sys.stderr)
         sys.exit(2)
     result = assess(designs, scenario, args.starts, args.seed)
-    print(f'reached=%d/%d mean_steps=%.1f fitness_pct=%.1f'
+    print('reached=%d/%d mean_steps=%.1f fitness_pct=%.1f'
           % (result.reached, result.starts, result.mean_steps, result.fitness_pct))
 
 
