@@ -19,6 +19,12 @@ setup(
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'recorder = servobot_bridge.recorder_node:main',
+            'player = servobot_bridge.player_node:main',
+            'bag_recover = servobot_bridge.bag_tools:recover_main',
+            'bag_plots = servobot_bridge.bag_tools:plots_main',
+            'bench_recorder = servobot_bridge.bench_recorder:main',
+        ],
     },
 )

@@ -8,6 +8,7 @@ deterministic and equals the batch evaluator's trial with the same seed.
 """
 
 import math
+import time
 
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
@@ -67,6 +68,10 @@ class Simulator(Node):
             'Lock-step mode: resend the unanswered SensorState this often, since '
             'sensor-data QoS may drop it (s).', lo=0.001, hi=10.0)
         self.frame_id = declare(self, 'frame_id', 'arena', 'Frame of poses and markers.')
+        start_delay_s = declare(self, 'start_delay_s', 0.0,
+                                'Accept no command for this long after start, e.g. to let '
+                                'a recorder subscribe first (s).', lo=0.0, hi=3600.0)
+        self.start_after = time.monotonic() + start_delay_s
         jitter_seed = declare(self, 'jitter_seed', -1,
                               'Seed for jittering obstacles as in one GA generation; -1 keeps '
                               'them where the environment file puts them.', lo=-1, hi=2**63 - 1)
@@ -146,7 +151,7 @@ class Simulator(Node):
         if command.gait >= NUM_GAITS:
             self.get_logger().warning(f'ignored GaitCommand with gait {command.gait} (0-15)')
             return
-        if self.robot.finished():
+        if self.robot.finished() or time.monotonic() < self.start_after:
             return
         if self.mode == 'realtime':
             self.latest_gait = command.gait

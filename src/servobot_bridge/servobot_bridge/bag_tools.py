@@ -1,0 +1,102 @@
+"""
+Bag utilities: recover a recording cut short, and pictures from a bag.
+
+    ros2 run servobot_bridge bag_recover BAG [OUTPUT]
+    ros2 run servobot_bridge bag_plots BAG --out DIR [--environment E] [--design D]
+
+bag_plots draws the robot's path over the arena with its obstacles, lights
+and the design's sensor cones (the paper's Fig. 5) from the `/pose` topic, and
+the elite and mean fitness per generation (Fig. 4) from `/generation_stats`.
+"""
+
+import argparse
+import pathlib
+import sys
+
+import numpy as np
+
+from servobot_bridge.bags import BagError, open_bag, project_typestore, read_messages, \
+    recover_bag
+
+
+def recover_main(argv=None):
+    parser = argparse.ArgumentParser(description='Rebuild a bag cut short by SIGKILL.')
+    parser.add_argument('bag')
+    parser.add_argument('output', nargs='?')
+    args = parser.parse_args(argv)
+    output = args.output or args.bag.rstrip('/') + '_recovered'
+    try:
+        count = recover_bag(args.bag, output)
+    except BagError as error:
+        print(f'error: {error}', file=sys.stderr)
+        sys.exit(2)
+    print(f'recovered {count} messages into {output}')
+
+
+def bag_series(bag_path):
+    """Return {'pose': (N, 3) x_cm, y_cm, theta; 'stats': [records]} decoded from a bag."""
+    store = project_typestore()
+    reader = open_bag(bag_path)
+    poses, stats = [], []
+    for connection, _, data in read_messages(reader, {'/pose', '/generation_stats'}):
+        message = store.deserialize_cdr(data, connection.msgtype)
+        if connection.topic == '/pose':
+            q = message.pose.orientation
+            poses.append((message.pose.position.x * 100.0, message.pose.position.y * 100.0,
+                          2.0 * np.arctan2(q.z, q.w)))
+        else:
+            stats.append({'generation': message.generation,
+                          'best_pct': 100.0 * message.best_fitness
+                          / message.max_possible_fitness,
+                          'mean_pct': 100.0 * message.mean_fitness
+                          / message.max_possible_fitness})
+    return {'pose': np.array(poses).reshape(-1, 3), 'stats': stats}
+
+
+def plots_main(argv=None):
+    parser = argparse.ArgumentParser(description='Fig. 4 and Fig. 5 pictures from a bag.')
+    parser.add_argument('bag')
+    parser.add_argument('--out', required=True)
+    parser.add_argument('--environment', default='params/environments/central_mountain.yaml')
+    parser.add_argument('--design', help='design YAML whose sensor cones to draw')
+    parser.add_argument('--sensor-base', default='params/sensor_base.yaml')
+    args = parser.parse_args(argv)
+    from servobot_sim.config import ConfigError
+    try:
+        series = bag_series(args.bag)
+        written = write_plots(series, pathlib.Path(args.out), args.environment, args.design,
+                              args.sensor_base)
+    except (BagError, ConfigError) as error:
+        print(f'error: {error}', file=sys.stderr)
+        sys.exit(2)
+    for path in written:
+        print(path)
+
+
+def write_plots(series, out, environment, design_file, sensor_base_file):
+    import matplotlib.pyplot as plt
+    from servobot_ga.plots import plot_fitness
+    from servobot_sim.arena import load_arena
+    from servobot_sim.design import load_design
+    from servobot_sim.paths import resolve
+    from servobot_sim.plotting import draw_arena, draw_path, draw_robot
+    from servobot_sim.sensor_base import load_sensor_base
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    if len(series['pose']):
+        figure, axes = plt.subplots(figsize=(5, 5), dpi=100)
+        draw_arena(axes, load_arena(resolve(environment)), 'path from the bag')
+        draw_path(axes, series['pose'], color='black')
+        if design_file:
+            draw_robot(axes, series['pose'][0], load_design(resolve(design_file)),
+                       load_sensor_base(resolve(sensor_base_file)), cone_scale=0.25)
+        figure.tight_layout()
+        figure.savefig(out / 'path.png')
+        plt.close(figure)
+        written.append(out / 'path.png')
+    if series['stats']:
+        plot_fitness(series['stats'], out / 'fitness.png', 'fitness from the bag')
+        written.append(out / 'fitness.png')
+    if not written:
+        raise BagError('the bag has neither /pose nor /generation_stats messages')
+    return written

@@ -1,0 +1,220 @@
+"""Recording topics into real rosbag2 bags, replaying them, and reading them independently."""
+
+import signal
+import time
+
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
+
+from harness import executable, log_text, PARAMS, python, ROOT, wait_for
+
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DESIGN = PARAMS / 'designs' / 'example_design.yaml'
+ENVIRONMENT = PARAMS / 'environments' / 'open_arena.yaml'
+
+
+def spin_until(node, done, timeout_s):
+    deadline = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < deadline:
+        node.test_executor.spin_once(timeout_sec=0.05)
+    return done()
+
+
+def recorder(procs, name, bag, *params):
+    command = [executable('servobot_bridge', 'recorder'), '--ros-args',
+               '-p', f'bag_path:={bag}', *params]
+    return procs.start(name, command)
+
+
+def mcap_contents(bag):
+    """Read a bag's MCAP file with the mcap library: {topic: [bytes]}, {topic: schema}."""
+    from mcap.reader import make_reader
+    messages, schemas = {}, {}
+    for path in sorted(bag.glob('*.mcap')):
+        with open(path, 'rb') as handle:
+            for schema, channel, message in make_reader(handle).iter_messages():
+                messages.setdefault(channel.topic, []).append(bytes(message.data))
+                schemas[channel.topic] = schema
+    return messages, schemas
+
+
+def sim_session(procs, seed, delay_s):
+    """
+    Start a lock-step simulator + controller that waits delay_s before its first step.
+
+    Processes that start together may take one DDS announcement period (about 3 s)
+    to match; the tests wait for the matches within that delay.
+    """
+    common = ['-p', f'design_file:={DESIGN}']
+    procs.start('controller', [executable('servobot_sim', 'controller'), '--ros-args',
+                               *common])
+    return procs.start('simulator', [
+        executable('servobot_sim', 'simulator'), '--ros-args', *common,
+        '-p', f'environment_file:={ENVIRONMENT}', '-p', f'seed:={seed}',
+        '-p', f'start_delay_s:={delay_s}'])
+
+
+def test_record_a_lockstep_session_and_replay_it(procs, ros_node, tmp_path):
+    from nav_msgs.msg import Path
+    from servobot_msgs.msg import GaitCommand
+    bag = tmp_path / 'session'
+    rec = recorder(procs, 'recorder', bag, '-p',
+                   'topics:=[/sensor_state, /gait_command, /pose, /path]')
+    live_commands, paths = [], []
+    live = ros_node.create_subscription(GaitCommand, 'gait_command', live_commands.append,
+                                        RELIABLE, raw=True)
+    ros_node.create_subscription(Path, 'path', paths.append, LATCHED)
+    started = time.monotonic()
+    simulator = sim_session(procs, seed=11, delay_s=8.0)
+    wait_for(lambda: all(f'recording {t} (' in log_text(rec) for t in
+                         ('/sensor_state', '/gait_command', '/pose', '/path')), 30,
+             'the recorder to subscribe')
+    assert spin_until(ros_node, lambda: live.get_publisher_count() > 0, 8)
+    assert time.monotonic() - started < 7.5, 'matching took longer than the start delay'
+    assert spin_until(ros_node, lambda: 'trial finished' in log_text(simulator), 60)
+    spin_until(ros_node, lambda: False, 1.0)  # the last messages reach the recorder
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == 0, log_text(rec)
+    assert 'closed' in log_text(rec)
+
+    # An independent reader: the mcap library sees every message and the definitions.
+    messages, schemas = mcap_contents(bag)
+    assert schemas['/sensor_state'].name == 'servobot_msgs/msg/SensorState'
+    assert b'uint16 detected' in schemas['/sensor_state'].data
+    assert schemas['/gait_command'].name == 'servobot_msgs/msg/GaitCommand'
+    assert schemas['/pose'].name == 'geometry_msgs/msg/PoseStamped'
+    # During the start delay the controller answers every resent state; the recorder and
+    # this probe may have matched at different moments of it, so compare what both saw.
+    live_commands = [bytes(m) for m in live_commands]
+    common = min(len(live_commands), len(messages['/gait_command']))
+    assert messages['/gait_command'][-common:] == live_commands[-common:]
+    steps = len(paths[-1].poses) - 1
+    # Every step's pose; the start pose goes out before any subscriber can have matched.
+    assert steps <= len(messages['/pose']) <= steps + 1
+    assert common >= steps
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        assert reader.message_count == sum(len(v) for v in messages.values())
+        assert {c.topic: c.msgtype for c in reader.connections}['/gait_command'] == \
+            'servobot_msgs/msg/GaitCommand'
+
+    # Replay into fresh subscribers on renamed topics: everything arrives, equal, in order.
+    replayed = {'/sensor_state': [], '/gait_command': [], '/pose': []}
+    for topic, qos in (('/sensor_state', qos_profile_sensor_data),
+                       ('/gait_command', RELIABLE), ('/pose', RELIABLE)):
+        msg_type = {'/sensor_state': 'servobot_msgs.msg.SensorState',
+                    '/gait_command': 'servobot_msgs.msg.GaitCommand',
+                    '/pose': 'geometry_msgs.msg.PoseStamped'}[topic]
+        module, name = msg_type.rsplit('.', 1)
+        cls = getattr(__import__(module, fromlist=[name]), name)
+        ros_node.create_subscription(cls, '/replay' + topic, replayed[topic].append,
+                                     QoSProfile(depth=1000, reliability=qos.reliability),
+                                     raw=True)
+    player = procs.start('player', [
+        executable('servobot_bridge', 'player'), '--ros-args', '-p', f'bag_paths:=[{bag}]',
+        '-p', 'topics:=[/sensor_state, /gait_command, /pose]', '-p', 'start_delay_s:=10.0',
+        '-p', 'min_subscribers:=1',
+        '-p', 'remap:=[/sensor_state=/replay/sensor_state, '
+              '/gait_command=/replay/gait_command, /pose=/replay/pose]'])
+    assert spin_until(ros_node, lambda: all(len(replayed[t]) == len(messages[t])
+                                            for t in replayed), 60), \
+        {t: (len(replayed[t]), len(messages[t])) for t in replayed}
+    for topic in replayed:
+        assert [bytes(m) for m in replayed[topic]] == messages[topic], topic
+    assert player.wait(timeout=20) == 0, log_text(player)
+
+    # Pictures from the bag: the path over the arena.
+    from subprocess import run
+    plots = run([executable('servobot_bridge', 'bag_plots'), str(bag), '--out',
+                 str(tmp_path / 'plots'), '--environment', str(ENVIRONMENT), '--design',
+                 str(DESIGN)], capture_output=True, text=True, timeout=60)
+    assert plots.returncode == 0, plots.stderr
+    assert (tmp_path / 'plots' / 'path.png').stat().st_size > 10000
+
+
+def publisher(procs):
+    return procs.start('publisher', [python(), str(ROOT / 'test' / 'helpers' /
+                                                  'publish_sensor_state.py'), '100000000'])
+
+
+def recorded_steps(bag):
+    from servobot_bridge.bags import open_bag, project_typestore, read_messages
+    store = project_typestore()
+    return [store.deserialize_cdr(d, c.msgtype).step for c, _, d in read_messages(open_bag(bag))]
+
+
+def test_sigint_mid_session_leaves_a_complete_bag(procs, tmp_path):
+    bag = tmp_path / 'interrupted'
+    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]')
+    publisher(procs)
+    wait_for(lambda: bag.exists() and 'recording /sensor_state (' in log_text(rec), 30,
+             'recording')
+    time.sleep(1.5)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == 0
+    steps = recorded_steps(bag)
+    # The publisher sends about 100 messages a second; none may be missing up to the cut.
+    assert len(steps) > 50 and steps == list(range(steps[0], steps[0] + len(steps)))
+    messages, _ = mcap_contents(bag)
+    assert len(messages['/sensor_state']) == len(steps)
+
+
+def test_sigkill_loses_only_the_last_moments_and_recovers(procs, tmp_path):
+    bag = tmp_path / 'killed'
+    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]',
+                   '-p', 'flush_period_s:=0.2')
+    publisher(procs)
+    wait_for(lambda: 'recording /sensor_state (' in log_text(rec), 30, 'recording')
+    time.sleep(1.5)
+    rec.send_signal(signal.SIGKILL)
+    rec.wait()
+    from servobot_bridge.bags import BagError, open_bag, recover_bag
+    with pytest.raises(BagError, match='bag_recover'):
+        open_bag(bag)
+    recovered = recover_bag(bag, tmp_path / 'recovered')
+    steps = recorded_steps(tmp_path / 'recovered')
+    # ~1.5 s at 100 messages a second, less what came after the last flush (0.2 s)
+    assert recovered == len(steps) > 50
+    assert steps == list(range(steps[0], steps[0] + len(steps)))
+
+
+def test_split_by_duration(procs, tmp_path):
+    bag = tmp_path / 'split'
+    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]',
+                   '-p', 'max_bag_duration_s:=0.5')
+    publisher(procs)
+    wait_for(lambda: 'recording /sensor_state (' in log_text(rec), 30, 'recording')
+    time.sleep(2.0)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == 0
+    parts = sorted(tmp_path.glob('split_*'))
+    assert len(parts) >= 3
+    steps = [s for part in parts for s in recorded_steps(part)]
+    assert len(steps) > 100 and steps == list(range(steps[0], steps[0] + len(steps)))
+
+
+def test_clear_errors_and_nothing_overwritten(procs, tmp_path):
+    taken = tmp_path / 'taken'
+    taken.mkdir()
+    (taken / 'metadata.yaml').write_text('precious')
+    rec = recorder(procs, 'exists', taken)
+    assert rec.wait(timeout=30) == 2
+    assert 'exists already' in log_text(rec) and str(taken) in log_text(rec)
+    assert (taken / 'metadata.yaml').read_text() == 'precious'
+
+    rec = recorder(procs, 'unknown', tmp_path / 'new', '-p',
+                   'topic_types:=[/odd=nowhere_msgs/msg/Odd]')
+    assert rec.wait(timeout=30) == 2
+    assert 'nowhere_msgs/msg/Odd' in log_text(rec) and '/odd' in log_text(rec)
+
+    corrupt = tmp_path / 'corrupt'
+    corrupt.mkdir()
+    (corrupt / 'metadata.yaml').write_text('rosbag2_bagfile_information: [1, 2\n')
+    (corrupt / 'corrupt_0.mcap').write_bytes(b'\x89MCAP0\r\n' + bytes(100))
+    play = procs.start('player', [executable('servobot_bridge', 'player'), '--ros-args',
+                                  '-p', f'bag_paths:=[{corrupt}]'])
+    assert play.wait(timeout=30) == 2
+    assert 'cannot be read' in log_text(play) and str(corrupt) in log_text(play)
+    assert (corrupt / 'corrupt_0.mcap').read_bytes()[:8] == b'\x89MCAP0\r\n'
