@@ -38,3 +38,7 @@ coordinator:
     batches_per_worker: 2
     checkpoint_every: 10
     plot_every: 50
+    # beyond the paper: after the last generation, assess the 10 best final designs
+    # from 100 fresh starts each and write the most reliable as validated_design.yaml
+    validation_top: 10
+    validation_starts: 100

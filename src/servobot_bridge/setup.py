@@ -9,6 +9,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/docs', ['docs/protocol.md']),
+        ('share/' + package_name + '/firmware', ['firmware/servobot.bs2']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -20,6 +22,9 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
+            'bridge = servobot_bridge.bridge_node:main',
+            'bs2_emulator = servobot_bridge.emulator:main',
+            'mounting_sheet = servobot_bridge.mounting_sheet:main',
             'recorder = servobot_bridge.recorder_node:main',
             'player = servobot_bridge.player_node:main',
             'bag_recover = servobot_bridge.bag_tools:recover_main',

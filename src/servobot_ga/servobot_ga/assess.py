@@ -49,6 +49,30 @@ def assess(designs, scenario, starts, seed):
                       100.0 * float(np.mean(fitness)) / best)
 
 
+def validate_population(genomes, layout, scenario, top, starts, seed):
+    """
+    Assess the first `top` distinct genomes over `starts` fresh starts each.
+
+    An elite is picked on 3 noisy trials and may have been lucky; this picks,
+    among the best of the final population, the design that reaches the target
+    most often (then by mean fitness). Returns (index, Assessment).
+    """
+    from servobot_ga.genome import decode
+    seen, best = set(), None
+    for index, genome in enumerate(genomes):
+        key = genome.tobytes()
+        if key in seen:
+            continue
+        seen.add(key)
+        result = assess(decode(genome[None, :], layout), scenario, starts, seed)
+        if best is None or (result.reached, result.fitness_pct) > (best[1].reached,
+                                                                   best[1].fitness_pct):
+            best = (index, result)
+        if len(seen) >= top:
+            break
+    return best
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--design', required=True)

@@ -23,6 +23,7 @@ from servobot_sim.evaluation import load_scenario
 from servobot_sim.fitness import FitnessSettings, RULE_PRIORITY, TRIAL_COMBINE
 from servobot_sim.ros_params import declare
 
+from servobot_ga.assess import validate_population
 from servobot_ga.dispatch import Dispatcher, NoWorkersError
 from servobot_ga.evolution import GASettings, GeneticAlgorithm
 from servobot_ga.generation import run_generation
@@ -133,6 +134,11 @@ class Coordinator(Node):
         add('batches_per_worker', 2, 'Requests per worker and generation.', 1, 1000)
         add('checkpoint_every', 10, 'Generations between checkpoints.', 1, 1000000)
         add('plot_every', 50, 'Generations between updates of fitness.png.', 1, 1000000)
+        add('validation_top', 10, 'At the end, assess this many of the best final designs '
+            'from fresh starts and write the most reliable as validated_design.yaml; 0: '
+            'skip.', 0, 100000)
+        add('validation_starts', 100, 'Fresh random starts (and obstacle jitters) per '
+            'assessed design.', 1, 100000)
         for name, choices in (('trial_combine', TRIAL_COMBINE), ('rule_priority', RULE_PRIORITY)):
             if d[name] not in choices:
                 raise ConfigError('coordinator parameters', name, d[name],
@@ -163,6 +169,25 @@ class Coordinator(Node):
                 self.folder.write_plot(self.ga.logbook, self.run_name)
         log.info(f'finished in {time.monotonic() - started:.1f} s; best design in '
                  f'{self.folder.best_design}')
+        if self.p['validation_top']:
+            self.validate()
+
+    def validate(self):
+        # The population after the last generation: the elite first, then its offspring.
+        genomes = self.ga.population
+        index, result = validate_population(genomes, self.layout, self.scenario,
+                                            self.p['validation_top'],
+                                            self.p['validation_starts'], self.p['seed'])
+        self.folder.write_validated_design(decode(genomes[index:index + 1], self.layout), {
+            'run': self.run_name, 'reached': result.reached, 'starts': result.starts,
+            'mean_steps': round(result.mean_steps, 2),
+            'fitness_pct': round(result.fitness_pct, 3),
+            'environment': self.p['environment_file'],
+            'rule_priority': self.p['rule_priority']})
+        self.get_logger().info(
+            f'validated design: reached the target from {result.reached}/{result.starts} '
+            f'fresh starts ({result.fitness_pct:.1f}% of the maximum on average): '
+            f'{self.folder.validated_design}')
 
     def _publish(self, record, problem):
         genome, fitness = self.ga.current_best

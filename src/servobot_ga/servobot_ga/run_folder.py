@@ -41,6 +41,7 @@ class RunFolder:
         self.params = self.path / 'params.yaml'
         self.stats = self.path / 'stats.csv'
         self.best_design = self.path / 'best_design.yaml'
+        self.validated_design = self.path / 'validated_design.yaml'
         self.checkpoint = self.path / 'checkpoint.npz'
         self.plot = self.path / 'fitness.png'
 
@@ -84,6 +85,9 @@ class RunFolder:
     def write_best_design(self, designs, metadata):
         save_design(self.best_design, designs, 0, metadata)
 
+    def write_validated_design(self, designs, metadata):
+        save_design(self.validated_design, designs, 0, metadata)
+
     def save_checkpoint(self, state):
         buffer = io.BytesIO()
         np.savez(buffer, **state)
@@ -101,4 +105,5 @@ class RunFolder:
 
 # Parameters that may change when a run resumes: they do not change its result.
 RESUMABLE = {'resume', 'local_workers', 'request_timeout_s', 'no_worker_timeout_s',
-             'batches_per_worker', 'checkpoint_every', 'plot_every', 'generations'}
+             'batches_per_worker', 'checkpoint_every', 'plot_every', 'generations',
+             'validation_top', 'validation_starts'}
