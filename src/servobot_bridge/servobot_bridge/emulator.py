@@ -221,6 +221,7 @@ class Emulator:
     def run(self):
         self.line.plug()
         self.log('plugged', link=str(self.line.link))
+        time.sleep(self.args.start_delay_s)  # the host may open the port first
         started = time.monotonic()
         unplugged_at = None
         try:
@@ -270,7 +271,10 @@ def main(argv=None):
                         help='probability per cycle of a burst of random bytes')
     parser.add_argument('--unplug-after-s', type=float, default=0.0)
     parser.add_argument('--unplug-for-s', type=float, default=2.0)
-    parser.add_argument('--duration-s', type=float, default=0.0)
+    parser.add_argument('--duration-s', type=float, default=0.0,
+                        help='stop after this long (0: run until stopped)')
+    parser.add_argument('--start-delay-s', type=float, default=0.0,
+                        help='wait this long after creating the line before the first cycle')
     parser.add_argument('--exit-on-target', action='store_true')
     parser.add_argument('--events', help='write one JSON line per event to this file')
     args = parser.parse_args(argv)

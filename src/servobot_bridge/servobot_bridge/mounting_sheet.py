@@ -117,7 +117,10 @@ def main(argv=None):
     rows = sheet_rows(designs, base, calibration)
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    title = pathlib.Path(args.design).parent.name or pathlib.Path(args.design).stem
+    design_path = pathlib.Path(args.design)
+    title = design_path.stem
+    if title in ('best_design', 'validated_design'):  # name it by its run folder
+        title = f'{design_path.parent.name}/{title}'
     draw_sheet(designs, base, rows, out.with_suffix('.png'), title)
     out.with_suffix('.md').write_text(sheet_markdown(rows, designs, title))
     print(out.with_suffix('.png'))
