@@ -24,6 +24,7 @@ setup(
             'coordinator = servobot_ga.coordinator_node:main',
             'bench_dispatch = servobot_ga.bench_dispatch:main',
             'assess = servobot_ga.assess:main',
+            'experiment = servobot_ga.experiment:main',
         ],
     },
 )

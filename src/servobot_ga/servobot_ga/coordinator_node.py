@@ -54,9 +54,11 @@ class Coordinator(Node):
             goal_bonus=p['goal_bonus'], distance_weight=p['distance_weight'],
             failure_reference_cm=p['failure_reference_cm'],
             trial_combine=p['trial_combine'], rule_priority=p['rule_priority'])
-        self.scenario = load_scenario(p['environment_file'], p['gaits_file'],
-                                      p['sensor_base_file'], fitness, p['trials'],
-                                      p['max_steps'])
+        self.scenarios = [load_scenario(path, p['gaits_file'], p['sensor_base_file'], fitness,
+                                        p['trials'], p['max_steps'])
+                          for path in [p['environment_file']] + p['extra_environment_files']
+                          if path]
+        self.scenario = self.scenarios[0]
         base = self.scenario.sensor_base
         self.layout = GenomeLayout(max_light_range_cm=base.max_light_range_cm)
         if base.light_range_choices != 2 ** self.layout.range_bits:
@@ -93,6 +95,8 @@ class Coordinator(Node):
 
         add('environment_file', 'params/environments/central_mountain.yaml',
             'Environment YAML (params/environments/).')
+        add('extra_environment_files', [''], 'Further environments: every individual is '
+            'scored in each (fitness = the mean), for one evolution over several.')
         add('gaits_file', 'params/gaits.yaml', 'Gait table YAML.')
         add('sensor_base_file', 'params/sensor_base.yaml', 'Sensor base geometry YAML.')
         add('output_dir', 'results', 'Folder that holds one sub-folder per run.')
@@ -148,12 +152,13 @@ class Coordinator(Node):
     def run(self):
         """Evolve until the last generation; checkpoint as configured."""
         log = self.get_logger()
+        names = ', '.join(s.arena.name for s in self.scenarios)
         log.info(f'evolving {self.settings.population_size} x {self.settings.generations} '
-                 f'in {self.scenario.arena.name}, output in {self.folder.path}')
+                 f'in {names}, output in {self.folder.path}')
         started = time.monotonic()
         first_generation = self.ga.generation
         while not self.ga.done:
-            record, problem = run_generation(self.ga, self.scenario, self.p['seed'],
+            record, problem = run_generation(self.ga, self.scenarios, self.p['seed'],
                                              self.dispatcher.evaluate, self.max_fitness)
             self._publish(record, problem)
             done = self.ga.generation - first_generation

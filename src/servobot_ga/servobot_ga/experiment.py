@@ -1,0 +1,223 @@
+"""
+The paper's experiment and its future work, through the real distributed stack.
+
+    ros2 run servobot_ga experiment --protocol paper     # 7 environments x 5 runs x 256 x 512
+    ros2 run servobot_ga experiment --protocol quick     # a few generations, for a quick look
+
+Every run is a real coordinator process (with its local workers) writing its
+own run folder under --out; a run that finished is kept, one that was
+interrupted resumes from its checkpoint, so the command can be stopped and
+started again at any time. After the runs it analyses the recorded outputs
+and writes the report (results.md and its PNGs) into --report.
+
+Experiments (--experiments, all by default):
+  base        the paper: every environment x runs
+  tall        future work (a): the same with tall obstacles that block light
+  generality  future work (b): every environment's elite in every environment
+  combined    future work (b): one evolution over all seven environments at once
+"""
+
+import argparse
+import dataclasses
+import json
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+ENVIRONMENTS = ('central_mountain', 'double_ridge', 'single_left_ridge', 'single_right_ridge',
+                'random_one', 'random_two', 'random_three')
+EXPERIMENTS = ('base', 'tall', 'generality', 'combined')
+
+
+@dataclasses.dataclass(frozen=True)
+class Protocol:
+    """Sizes of one protocol."""
+
+    population_size: int
+    generations: int
+    runs: int
+    trials: int = 3
+    assess_starts: int = 100
+
+
+PROTOCOLS = {
+    'paper': Protocol(population_size=256, generations=512, runs=5),
+    'quick': Protocol(population_size=24, generations=6, runs=2, assess_starts=20),
+}
+
+
+def coordinator_executable():
+    """Return the command of the coordinator (what `ros2 run servobot_ga coordinator` runs)."""
+    here = pathlib.Path(sys.argv[0]).resolve().parent
+    candidate = here / 'coordinator'
+    if candidate.exists():
+        return [str(candidate)]
+    return [sys.executable, '-m', 'servobot_ga.coordinator_node']
+
+
+@dataclasses.dataclass
+class Run:
+    """One coordinator run of the experiment."""
+
+    experiment: str
+    label: str
+    seed: int
+    environment_files: list
+    folder: pathlib.Path
+
+    def finished(self):
+        return (self.folder / 'validated_design.yaml').exists()
+
+
+class Experiment:
+    """Plan the runs, run what is missing, then analyse and report."""
+
+    def __init__(self, args):
+        self.args = args
+        self.protocol = PROTOCOLS[args.protocol]
+        if args.runs:
+            self.protocol = dataclasses.replace(self.protocol, runs=args.runs)
+        self.root = pathlib.Path(args.out) / args.protocol
+        self.params_dir = pathlib.Path(args.params)
+        self.environments = args.environments.split(',') if args.environments else ENVIRONMENTS
+        self.experiments = args.experiments.split(',') if args.experiments else EXPERIMENTS
+        for name in self.experiments:
+            if name not in EXPERIMENTS:
+                raise SystemExit(f'error: unknown experiment {name!r} '
+                                 f'(one of {", ".join(EXPERIMENTS)})')
+        self.timings_path = self.root / 'timings.json'
+
+    def environment_file(self, name, tall=False):
+        source = self.params_dir / 'environments' / f'{name}.yaml'
+        if not source.exists():
+            raise SystemExit(f'error: environment {name!r}: no file {source}')
+        if not tall:
+            return str(source.resolve())
+        # Tall obstacles: the same layout with occluding_obstacles: true.
+        data = yaml.safe_load(source.read_text())
+        data['name'] = f'{name}_tall'
+        data['title'] = f'{data.get("title", name)} (tall obstacles)'
+        data['occluding_obstacles'] = True
+        target = self.root / 'environments' / f'{name}_tall.yaml'
+        target.parent.mkdir(parents=True, exist_ok=True)
+        text = yaml.safe_dump(data, sort_keys=False)
+        if not target.exists() or target.read_text() != text:
+            target.write_text(text)
+        return str(target.resolve())
+
+    def plan(self):
+        runs = []
+        for experiment in ('base', 'tall'):
+            if experiment not in self.experiments and not (
+                    experiment == 'base' and 'generality' in self.experiments):
+                continue
+            for env in self.environments:
+                for k in range(self.protocol.runs):
+                    runs.append(Run(experiment, env, 1000 + k,
+                                    [self.environment_file(env, experiment == 'tall')],
+                                    self.root / experiment / env / f'run{k}'))
+        if 'combined' in self.experiments:
+            files = [self.environment_file(env) for env in self.environments]
+            for k in range(self.protocol.runs):
+                runs.append(Run('combined', 'all_seven', 1000 + k, files,
+                                self.root / 'combined' / f'run{k}'))
+        return runs
+
+    def command(self, run):
+        p = self.protocol
+        extra = '[' + ', '.join(run.environment_files[1:]) + ']' if len(
+            run.environment_files) > 1 else "['']"
+        resume = (run.folder / 'checkpoint.npz').exists()
+        return coordinator_executable() + [
+            '--ros-args', '--params-file', str(self.params_dir / 'evolve.yaml'),
+            '-p', f'environment_file:={run.environment_files[0]}',
+            '-p', f'extra_environment_files:={extra}',
+            '-p', f'output_dir:={run.folder.parent}', '-p', f'run_name:={run.folder.name}',
+            '-p', f'seed:={run.seed}', '-p', f'population_size:={p.population_size}',
+            '-p', f'generations:={p.generations}', '-p', f'trials:={p.trials}',
+            '-p', f'resume:={"true" if resume else "false"}',
+            '-p', f'validation_starts:={p.assess_starts}',
+            '--log-level', 'warn']
+
+    def timings(self):
+        if self.timings_path.exists():
+            return json.loads(self.timings_path.read_text())
+        return {}
+
+    def record_time(self, run, seconds):
+        timings = self.timings()
+        key = str(run.folder.relative_to(self.root))
+        timings[key] = timings.get(key, 0.0) + seconds
+        self.timings_path.parent.mkdir(parents=True, exist_ok=True)
+        self.timings_path.write_text(json.dumps(timings, indent=1, sort_keys=True))
+
+    def run_all(self):
+        runs = self.plan()
+        todo = [r for r in runs if not r.finished()]
+        print(f'{len(runs)} runs planned, {len(runs) - len(todo)} already finished, '
+              f'{len(todo)} to run ({self.args.protocol} protocol: '
+              f'{self.protocol.population_size} x {self.protocol.generations})', flush=True)
+        started = time.monotonic()
+        for done, run in enumerate(todo):
+            if run.folder.exists() and not (run.folder / 'checkpoint.npz').exists():
+                shutil.rmtree(run.folder)  # it died before its first checkpoint
+            run.folder.parent.mkdir(parents=True, exist_ok=True)
+            t0 = time.monotonic()
+            process = subprocess.Popen(self.command(run))
+            try:
+                code = process.wait()
+            except KeyboardInterrupt:
+                process.send_signal(signal.SIGINT)
+                process.wait()
+                self.record_time(run, time.monotonic() - t0)
+                print('interrupted: run the same command again to resume', flush=True)
+                raise SystemExit(130)
+            self.record_time(run, time.monotonic() - t0)
+            if code != 0:
+                raise SystemExit(f'error: the coordinator for {run.folder} exited with {code}')
+            elapsed = time.monotonic() - started
+            left = elapsed / (done + 1) * (len(todo) - done - 1)
+            print(f'[{done + 1}/{len(todo)}] {run.experiment} {run.label} seed {run.seed}: '
+                  f'{time.monotonic() - t0:.1f} s; {elapsed / 60:.1f} min so far, '
+                  f'about {left / 60:.1f} min left', flush=True)
+        return runs
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    parser.add_argument('--protocol', choices=sorted(PROTOCOLS), default='quick')
+    parser.add_argument('--out', default='results/experiment',
+                        help='folder of the run folders (one per protocol)')
+    parser.add_argument('--report', help='folder for results.md and its PNGs '
+                        '(default: docs for the paper protocol, else <out>/<protocol>/report)')
+    parser.add_argument('--params', default='params')
+    parser.add_argument('--environments', help='comma-separated subset of the seven')
+    parser.add_argument('--experiments', help=f'comma-separated subset of {EXPERIMENTS}')
+    parser.add_argument('--runs', type=int, help='runs per environment (protocol default)')
+    parser.add_argument('--report-only', action='store_true',
+                        help='only regenerate the report from the recorded outputs')
+    args = parser.parse_args(argv)
+    os.environ.setdefault('PYTHONUNBUFFERED', '1')
+    experiment = Experiment(args)
+    runs = experiment.plan() if args.report_only else experiment.run_all()
+    missing = [r for r in runs if not r.finished()]
+    if missing:
+        raise SystemExit(f'error: {len(missing)} runs have no results yet, e.g. '
+                         f'{missing[0].folder}; run without --report-only')
+    from servobot_ga.report import write_report
+    report = pathlib.Path(args.report) if args.report else (
+        pathlib.Path('docs') if args.protocol == 'paper' else experiment.root / 'report')
+    path = write_report(experiment, runs, report)
+    print(f'report: {path}')
+
+
+if __name__ == '__main__':
+    main()
