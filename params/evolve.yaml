@@ -42,3 +42,5 @@ coordinator:
     # from 100 fresh starts each and write the most reliable as validated_design.yaml
     validation_top: 10
     validation_starts: 100
+    # beyond the paper: rules on pairs of sensors (0 = the paper's 13-rule controller)
+    pair_rules: 0

@@ -60,7 +60,8 @@ class Coordinator(Node):
                           if path]
         self.scenario = self.scenarios[0]
         base = self.scenario.sensor_base
-        self.layout = GenomeLayout(max_light_range_cm=base.max_light_range_cm)
+        self.layout = GenomeLayout(max_light_range_cm=base.max_light_range_cm,
+                                   pair_rules=p['pair_rules'])
         if base.light_range_choices != 2 ** self.layout.range_bits:
             raise ConfigError(p['sensor_base_file'], 'light_range_choices',
                               base.light_range_choices,
@@ -116,6 +117,8 @@ class Coordinator(Node):
         add('mutation_rate_before_success', 0.06, 'Bit-flip rate of other bits when none '
             'reached the goal (paper: 6%).', 0.0, 1.0)
         add('trials', 3, 'Trials per individual from random starts (paper: 3).', 1, 1000)
+        add('pair_rules', 0, 'Beyond the paper: rules on pairs of sensors added to the '
+            'controller (0: the paper\'s 13-rule reactive controller).', 0, 64)
         add('max_steps', 300, 'Steps per trial (paper: 300).', 1, 100000)
         add('sensor_off_weight', 50.0, 'Fitness per sensor off on success (paper: 50).',
             0.0, 1e9)

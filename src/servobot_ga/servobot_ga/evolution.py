@@ -92,6 +92,11 @@ class GeneticAlgorithm:
         self.generation = 0
         self.population = self.rng.integers(
             0, 2, size=(settings.population_size, layout.length), dtype=np.uint8)
+        if layout.pair_rules:
+            # Pair rules start switched off: evolution turns them on where they pay.
+            on_bits = layout.pair_slice.start + layout.pair_rule_bits * np.arange(
+                layout.pair_rules)
+            self.population[:, on_bits] = 0
         self.logbook = []
         self.best_genome = None
         self.best_fitness = -np.inf

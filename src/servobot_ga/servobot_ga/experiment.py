@@ -15,6 +15,7 @@ Experiments (--experiments, all by default):
   tall        future work (a): the same with tall obstacles that block light
   generality  future work (b): every environment's elite in every environment
   combined    future work (b): one evolution over all seven environments at once
+  pairs       future work (c): the controller with 6 rules on pairs of sensors added
 """
 
 import argparse
@@ -32,7 +33,8 @@ import yaml
 
 ENVIRONMENTS = ('central_mountain', 'double_ridge', 'single_left_ridge', 'single_right_ridge',
                 'random_one', 'random_two', 'random_three')
-EXPERIMENTS = ('base', 'tall', 'generality', 'combined')
+EXPERIMENTS = ('base', 'tall', 'generality', 'combined', 'pairs')
+PAIR_RULES = 6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,6 +72,7 @@ class Run:
     seed: int
     environment_files: list
     folder: pathlib.Path
+    pair_rules: int = 0
 
     def finished(self):
         return (self.folder / 'validated_design.yaml').exists()
@@ -113,7 +116,7 @@ class Experiment:
 
     def plan(self):
         runs = []
-        for experiment in ('base', 'tall'):
+        for experiment in ('base', 'tall', 'pairs'):
             if experiment not in self.experiments and not (
                     experiment == 'base' and 'generality' in self.experiments):
                 continue
@@ -121,7 +124,8 @@ class Experiment:
                 for k in range(self.protocol.runs):
                     runs.append(Run(experiment, env, 1000 + k,
                                     [self.environment_file(env, experiment == 'tall')],
-                                    self.root / experiment / env / f'run{k}'))
+                                    self.root / experiment / env / f'run{k}',
+                                    PAIR_RULES if experiment == 'pairs' else 0))
         if 'combined' in self.experiments:
             files = [self.environment_file(env) for env in self.environments]
             for k in range(self.protocol.runs):
@@ -143,6 +147,7 @@ class Experiment:
             '-p', f'generations:={p.generations}', '-p', f'trials:={p.trials}',
             '-p', f'resume:={"true" if resume else "false"}',
             '-p', f'validation_starts:={p.assess_starts}',
+            '-p', f'pair_rules:={run.pair_rules}',
             '--log-level', 'warn']
 
     def timings(self):

@@ -8,6 +8,10 @@ Layout (bit 0 first; every number is stored most significant bit first):
     bits 120-159    8 x 5  light range of sensors 4-11, (v + 1) * 434/32 cm
     bits 160-211   13 x 4  gait of rule i, rule 12 being the default gait
 
+Beyond the paper, `pair_rules` > 0 appends P pair rules of 13 bits each (an
+on bit, sensor a and sensor b as 4 bits each taken mod 12, a 4-bit gait): a
+more expressive controller whose rule fires when two sensors detect at once.
+
 The paper says both "212 bits" and "12 sets of 5 bits" for the ranges; 12 sets
 of 5 would make 232 bits. Only the 8 light sensors have a range (the tactile
 reach is fixed), and 8 x 5 = 40 is the number of range bits the paper itself
@@ -29,6 +33,8 @@ class GenomeLayout:
     range_bits: int = 5
     gait_bits: int = 4
     max_light_range_cm: float = 434.0
+    pair_rules: int = 0
+    pair_rule_bits: int = 13  # on bit, sensor a (4), sensor b (4), gait (4)
 
     @property
     def enabled_slice(self):
@@ -50,8 +56,13 @@ class GenomeLayout:
         return slice(start, start + NUM_RULES * self.gait_bits)
 
     @property
+    def pair_slice(self):
+        start = self.gait_slice.stop
+        return slice(start, start + self.pair_rules * self.pair_rule_bits)
+
+    @property
     def length(self):
-        return self.gait_slice.stop
+        return self.pair_slice.stop
 
     def segments(self):
         """
@@ -66,12 +77,16 @@ class GenomeLayout:
                                     (self.gait_slice, NUM_RULES, self.gait_bits)):
             out += [(field.start + i * width, field.start + (i + 1) * width)
                     for i in range(count)]
+        start = self.pair_slice.start
+        out += [(start + i * self.pair_rule_bits, start + (i + 1) * self.pair_rule_bits)
+                for i in range(self.pair_rules)]
         return out
 
     def rule_mask(self):
         """Return a bool mask of the rule (gait) bits, which mutate at their own rate."""
         mask = np.zeros(self.length, dtype=bool)
         mask[self.gait_slice] = True
+        mask[self.pair_slice] = True
         return mask
 
     def range_cm(self, code):
@@ -102,12 +117,18 @@ def decode(genomes, layout=GenomeLayout()):
     ranges = np.zeros((n, NUM_SENSORS))
     ranges[:, LIGHT_SENSORS] = layout.range_cm(
         _to_int(genomes[:, layout.range_slice], layout.range_bits))
+    pairs = genomes[:, layout.pair_slice].reshape(n, layout.pair_rules, layout.pair_rule_bits)
+    on = pairs[:, :, 0].astype(bool)
+    fields = _to_int(pairs[:, :, 1:].reshape(n, -1), 4).reshape(n, layout.pair_rules, 3)
+    pair_rules = np.stack([np.where(on, fields[:, :, 0] % NUM_SENSORS, -1),
+                           fields[:, :, 1] % NUM_SENSORS, fields[:, :, 2]], axis=2)
     return DesignBatch(
         enabled=genomes[:, layout.enabled_slice].astype(bool),
         heading_deg=layout.heading_deg(_to_int(genomes[:, layout.heading_slice],
                                                layout.heading_bits)),
         range_cm=ranges,
-        rule_gait=_to_int(genomes[:, layout.gait_slice], layout.gait_bits))
+        rule_gait=_to_int(genomes[:, layout.gait_slice], layout.gait_bits),
+        pair_rules=pair_rules)
 
 
 def encode(designs, layout=GenomeLayout()):
@@ -121,9 +142,18 @@ def encode(designs, layout=GenomeLayout()):
     step = layout.max_light_range_cm / 2 ** layout.range_bits
     range_code = np.clip(np.rint(designs.range_cm[:, LIGHT_SENSORS] / step) - 1, 0,
                          2 ** layout.range_bits - 1).astype(np.int64)
+    pairs = designs.pair_rules.reshape(len(designs), -1, 3)
+    if pairs.shape[1] != layout.pair_rules:
+        raise ValueError(f'designs have {pairs.shape[1]} pair rules, the layout '
+                         f'{layout.pair_rules}')
+    on = (pairs[:, :, 0] >= 0).astype(np.uint8)[:, :, None]
+    codes = np.where(pairs < 0, 0, pairs)
+    pair_bits = np.concatenate([on, _to_bits(codes.reshape(len(designs), -1), 4).reshape(
+        len(designs), layout.pair_rules, 12)], axis=2).reshape(len(designs), -1)
     return np.concatenate([
         designs.enabled.astype(np.uint8),
         _to_bits(heading_code, layout.heading_bits),
         _to_bits(range_code, layout.range_bits),
         _to_bits(designs.rule_gait, layout.gait_bits),
+        pair_bits,
     ], axis=1)

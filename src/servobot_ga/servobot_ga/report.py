@@ -241,6 +241,12 @@ def write_report(experiment, runs, out):
         if 'tall' in experiment.experiments else {}
     combined = analysis.summary('combined', 'all_seven') \
         if 'combined' in experiment.experiments else None
+    pairs = {env: analysis.summary('pairs', env) for env in envs} \
+        if 'pairs' in experiment.experiments else {}
+    for env, summary in pairs.items():
+        plot_fitness_runs([r.stats for r in summary['results']],
+                          figures / f'fitness_{env}_pairs.png',
+                          env.replace('_', ' ') + ' (pair rules)')
     for env, summary in base.items():
         logbooks = [r.stats for r in summary['results']]
         plot_fitness_runs(logbooks, figures / f'fitness_{env}.png', env.replace('_', ' '))
@@ -265,7 +271,7 @@ def write_report(experiment, runs, out):
         plot_matrix(matrix, rows, envs, figures / 'generality.png',
                     'generality: elites in every environment')
     timings = experiment.timings()
-    text = _markdown(experiment, base, tall, combined, matrix, timings)
+    text = _markdown(experiment, base, tall, combined, matrix, timings, pairs)
     (out / 'results.md').write_text(text)
     return out / 'results.md'
 
@@ -274,7 +280,7 @@ def _group_time(timings, prefix):
     return sum(v for k, v in timings.items() if k.startswith(prefix))
 
 
-def _markdown(experiment, base, tall, combined, matrix, timings):
+def _markdown(experiment, base, tall, combined, matrix, timings, pairs):
     p = experiment.protocol
     envs = list(base)
     lines = [
@@ -357,6 +363,24 @@ def _markdown(experiment, base, tall, combined, matrix, timings):
                      'on average over the seven.' if combined else '.'), '']
         if combined:
             lines += ['![](results/fitness_combined.png)', '']
+    if pairs:
+        lines += ['## Future work (c): a more expressive controller', '',
+                  'The same stack with 6 rules on *pairs* of sensors added to the 13 rules '
+                  '(13 more bits each: on, sensor a, sensor b, gait; a pair rule fires when '
+                  'both its sensors detect and is tried before the single rules). Pair '
+                  'rules start switched off, so evolution adds them only where they pay.', '',
+                  '| environment | final elite % 13 rules → pairs | elite reaches target '
+                  '13 rules → pairs | pair rules on in the best elite |', '|---|---|---|---|']
+        for env in envs:
+            b, q = base[env], pairs[env]
+            active = int((q['best'].elite.pair_rules[0, :, 0] >= 0).sum())
+            lines.append(f'| {env} | {_pct(b["final_elite_pct"])} → '
+                         f'{_pct(q["final_elite_pct"])} | {100 * b["success_rate"]:.0f}% → '
+                         f'{100 * q["success_rate"]:.0f}% | {active} |')
+        gain = np.mean([pairs[e]['success_rate'] - base[e]['success_rate'] for e in envs])
+        lines += ['', f'On average over the environments, the elites with pair rules reach '
+                  f'the target from {100 * gain:+.0f} percentage points of fresh starts '
+                  'compared with the 13-rule controller.', '']
     lines += ['## Why ours differs where it does', '',
               'The seven layouts, the gait table, the sensor spreads and the tactile reach are '
               'reconstructions (the paper\'s Figs. 1, 2 and 5 and its measured gaits are not '

@@ -78,3 +78,19 @@ def test_round_trip(rng=np.random.default_rng(4)):
 def test_decode_rejects_a_wrong_length():
     with pytest.raises(ValueError, match='212'):
         decode(np.zeros((3, 232), dtype=np.uint8))
+
+
+def test_pair_rules_extend_the_genome():
+    layout = GenomeLayout(pair_rules=3)
+    assert layout.length == 212 + 3 * 13 and len(layout.segments()) == 34 + 3
+    genome = np.zeros((1, layout.length), dtype=np.uint8)
+    start = 212 + 13  # the second pair rule: on, sensor a = 8, sensor b = 13 -> 1, gait 5
+    genome[0, start:start + 13] = [1, 1, 0, 0, 0, 1, 1, 0, 1, 0, 1, 0, 1]
+    pairs = decode(genome, layout).pair_rules[0]
+    assert pairs.tolist() == [[-1, 0, 0], [8, 1, 5], [-1, 0, 0]]
+    rng = np.random.default_rng(8)
+    genomes = rng.integers(0, 2, (50, layout.length), dtype=np.uint8)
+    designs = decode(genomes, layout)
+    np.testing.assert_array_equal(decode(encode(designs, layout), layout).pair_rules,
+                                  designs.pair_rules)
+    assert layout.rule_mask()[212:].all()

@@ -11,6 +11,8 @@ class ReactiveController:
     """
     Rule i fires when enabled sensor i detects; rule 12 (the default gait) when none does.
 
+    Designs with pair rules (sensor a and sensor b both detect: gait g) try those first.
+
     When several rules fire, `rule_priority` decides (see FitnessSettings): the
     same choice the batch kernel makes, by the same function.
     """
@@ -18,7 +20,8 @@ class ReactiveController:
     def __init__(self, designs, rule_priority='lowest_index', index=0):
         self.enabled_mask = int(np.dot(designs.enabled[index].astype(np.int64),
                                        1 << np.arange(NUM_SENSORS)))
-        self.rule_gait = [int(g) for g in designs.rule_gait[index]]
+        self.rule_gait = np.ascontiguousarray(designs.rule_gait[index], dtype=np.int64)
+        self.pair_rules = np.ascontiguousarray(designs.pair_rules[index], dtype=np.int64)
         self.priority = RULE_PRIORITY[rule_priority]
 
     def rule_for(self, detected_bits):
@@ -26,4 +29,5 @@ class ReactiveController:
                                       self.priority))
 
     def gait_for(self, detected_bits):
-        return self.rule_gait[self.rule_for(detected_bits)]
+        return int(kernel.choose_gait(detected_bits & self.enabled_mask, self.rule_gait,
+                                      self.pair_rules, NUM_SENSORS, self.priority))

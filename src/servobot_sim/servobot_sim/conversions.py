@@ -23,7 +23,7 @@ from servobot_sim.fitness import FitnessSettings, RULE_PRIORITY, TRIAL_COMBINE
 from servobot_sim.gaits import GAIT_FIELDS, GaitTable, NUM_GAITS
 from servobot_sim.sensor_base import NUM_RULES, NUM_SENSORS, SENSOR_KINDS, SensorBase
 
-_TYPECODES = {np.uint8: 'B', np.uint32: 'I', np.uint64: 'Q', np.float64: 'd'}
+_TYPECODES = {np.uint8: 'B', np.int8: 'b', np.uint32: 'I', np.uint64: 'Q', np.float64: 'd'}
 _COMBINE_NAMES = {v: k for k, v in TRIAL_COMBINE.items()}
 _PRIORITY_NAMES = {v: k for k, v in RULE_PRIORITY.items()}
 REQUEST = 'EvaluateDesigns request'
@@ -209,6 +209,8 @@ def make_request(designs, seeds, scenario, messages=None):
     request.sensor_heading_deg = to_array(designs.heading_deg, np.float64)
     request.sensor_range_cm = to_array(designs.range_cm, np.float64)
     request.rule_gait = to_array(designs.rule_gait, np.uint8)
+    request.pair_rules_per_design = int(designs.pair_rules.shape[1])
+    request.pair_rules = to_array(designs.pair_rules, np.int8)
     for field, message in (messages or scenario_messages(scenario)).items():
         setattr(request, field, message)
     request.trials = int(scenario.trials)
@@ -256,11 +258,18 @@ def parse_request(request):
     if len(seeds) != n * request.trials:
         raise ConfigError(REQUEST, 'seeds', f'{len(seeds)} entries',
                           f'must have {n * request.trials} (designs x trials)')
+    pairs = from_array(request.pair_rules, np.int8)
+    per_design = int(request.pair_rules_per_design)
+    if len(pairs) != n * per_design * 3:
+        raise ConfigError(REQUEST, 'pair_rules', f'{len(pairs)} entries',
+                          f'must have {n * per_design * 3} ({n} designs x '
+                          f'{per_design} pair rules x 3)')
     designs = DesignBatch(
         enabled.reshape(n, NUM_SENSORS).astype(bool),
         arrays['sensor_heading_deg'].reshape(n, NUM_SENSORS),
         arrays['sensor_range_cm'].reshape(n, NUM_SENSORS),
-        arrays['rule_gait'].reshape(n, NUM_RULES).astype(np.int64))
+        arrays['rule_gait'].reshape(n, NUM_RULES).astype(np.int64),
+        pairs.reshape(n, per_design, 3).astype(np.int64))
     designs.validate(REQUEST)
     scenario = Scenario(arena=arena_from_msg(request.arena),
                         gaits=gait_table_from_msg(request.gait_table),

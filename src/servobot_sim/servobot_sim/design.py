@@ -31,6 +31,11 @@ class DesignBatch:
     heading_deg: np.ndarray
     range_cm: np.ndarray
     rule_gait: np.ndarray
+    pair_rules: np.ndarray = None  # (N, P, 3): sensor a, sensor b, gait; a = -1 unused
+
+    def __post_init__(self):
+        if self.pair_rules is None:
+            self.pair_rules = np.zeros((len(self.enabled), 0, 3), dtype=np.int64)
 
     def __len__(self):
         return len(self.enabled)
@@ -40,7 +45,8 @@ class DesignBatch:
         if isinstance(index, (int, np.integer)):
             index = slice(index, index + 1)
         return DesignBatch(self.enabled[index], self.heading_deg[index],
-                           self.range_cm[index], self.rule_gait[index])
+                           self.range_cm[index], self.rule_gait[index],
+                           self.pair_rules[index])
 
     @staticmethod
     def concatenate(batches):
@@ -71,6 +77,19 @@ class DesignBatch:
             design, rule = np.argwhere(bad)[0]
             raise ConfigError(source, f'rule_gait[{design}][{rule}]',
                               int(self.rule_gait[design, rule]), 'must be a gait index 0-15')
+        pairs = self.pair_rules
+        if pairs.ndim != 3 or pairs.shape[0] != n or pairs.shape[2] != 3:
+            raise ConfigError(source, 'pair_rules', f'shape {pairs.shape}',
+                              f'must have shape ({n}, P, 3)')
+        active = pairs[:, :, 0] >= 0
+        bad = (pairs[:, :, 0] < -1) | (pairs[:, :, 0] >= NUM_SENSORS) | (active & (
+            (pairs[:, :, 1] < 0) | (pairs[:, :, 1] >= NUM_SENSORS)
+            | (pairs[:, :, 2] < 0) | (pairs[:, :, 2] >= NUM_GAITS)))
+        if bad.any():
+            design, rule = np.argwhere(bad)[0]
+            raise ConfigError(source, f'pair_rules[{design}][{rule}]',
+                              pairs[design, rule].tolist(),
+                              'must be (sensor 0-11 or -1, sensor 0-11, gait 0-15)')
 
 
 def design_to_dict(batch, index=0):
@@ -85,7 +104,12 @@ def design_to_dict(batch, index=0):
             'range_cm': round(float(batch.range_cm[index, s]), 6),
             'rule_gait': int(batch.rule_gait[index, s]),
         })
-    return {'sensors': sensors, 'default_gait': int(batch.rule_gait[index, NUM_SENSORS])}
+    out = {'sensors': sensors, 'default_gait': int(batch.rule_gait[index, NUM_SENSORS])}
+    pairs = [{'sensors': [SENSOR_NAMES[int(a)], SENSOR_NAMES[int(b)]], 'gait': int(g)}
+             for a, b, g in batch.pair_rules[index] if a >= 0]
+    if batch.pair_rules.shape[1]:
+        out['pair_rules'] = pairs
+    return out
 
 
 def save_design(path, batch, index=0, metadata=None):
@@ -103,7 +127,7 @@ def design_from_dict(data, source):
     """Validate a design mapping and return it as a batch of one."""
     if not isinstance(data, dict):
         raise ConfigError(source, 'design', data, 'must be a mapping')
-    check_keys(data, {'sensors', 'default_gait'}, source, 'design.')
+    check_keys(data, {'sensors', 'default_gait', 'pair_rules'}, source, 'design.')
     sensors = data.get('sensors')
     if not isinstance(sensors, list) or len(sensors) != NUM_SENSORS:
         raise ConfigError(source, 'design.sensors', sensors,
@@ -132,7 +156,28 @@ def design_from_dict(data, source):
             ranges[0, s] = 0.0
         gaits[0, s] = _gait(sensor.get('rule_gait'), prefix + 'rule_gait', source)
     gaits[0, NUM_SENSORS] = _gait(data.get('default_gait'), 'design.default_gait', source)
-    return DesignBatch(enabled, heading, ranges, gaits)
+    return DesignBatch(enabled, heading, ranges, gaits,
+                       _pair_rules(data.get('pair_rules', []), source))
+
+
+def _pair_rules(rules, source):
+    """Parse `pair_rules: [{sensors: [name, name], gait: g}, ...]` into a (1, P, 3) array."""
+    if not isinstance(rules, list):
+        raise ConfigError(source, 'design.pair_rules', rules, 'must be a list')
+    out = np.zeros((1, len(rules), 3), dtype=np.int64)
+    for i, rule in enumerate(rules):
+        field = f'design.pair_rules[{i}]'
+        if not isinstance(rule, dict):
+            raise ConfigError(source, field, rule, 'must be {sensors: [a, b], gait: g}')
+        check_keys(rule, {'sensors', 'gait'}, source, field + '.')
+        names = rule.get('sensors')
+        if not isinstance(names, list) or len(names) != 2 or \
+                any(name not in SENSOR_NAMES for name in names):
+            raise ConfigError(source, field + '.sensors', names,
+                              'must be two sensor names, e.g. [uv_front, tactile_front_left]')
+        out[0, i] = (SENSOR_NAMES.index(names[0]), SENSOR_NAMES.index(names[1]),
+                     _gait(rule.get('gait'), field + '.gait', source))
+    return out
 
 
 def _gait(value, field, source):

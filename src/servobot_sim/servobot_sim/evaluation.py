@@ -92,6 +92,7 @@ def evaluate_designs(designs, seeds, scenario, path=None):
         np.ascontiguousarray(np.radians(designs.heading_deg), dtype=np.float64),
         np.ascontiguousarray(designs.range_cm, dtype=np.float64),
         np.ascontiguousarray(designs.rule_gait, dtype=np.int64),
+        np.ascontiguousarray(designs.pair_rules, dtype=np.int64),
         np.repeat(np.arange(n, dtype=np.int64), trials),
         seeds.reshape(-1),
         out_success=success, out_steps=steps, out_distance=distance, path=path,

@@ -210,6 +210,22 @@ def choose_rule(bits, num_sensors, priority):
 
 
 @numba.njit(**_JIT)
+def choose_gait(bits, rule_gait, pair_rules, num_sensors, priority):
+    """
+    Return the gait for a detection bitmask: pair rules first, then the single rules.
+
+    pair_rules rows are (sensor a, sensor b, gait); a row fires when both its
+    sensors detect, and a = -1 marks an unused row. Without pair rules this is
+    the paper's 13-rule reactive controller.
+    """
+    for p in range(pair_rules.shape[0]):
+        a = pair_rules[p, 0]
+        if a >= 0 and (bits >> a) & 1 and (bits >> pair_rules[p, 1]) & 1:
+            return pair_rules[p, 2]
+    return rule_gait[choose_rule(bits, num_sensors, priority)]
+
+
+@numba.njit(**_JIT)
 def collides(x, y, theta, half, width, height, obstacles):
     """Return True when the robot's square footprint overlaps a wall or an obstacle."""
     c = abs(math.cos(theta))
@@ -264,7 +280,7 @@ def move(pose, gait, gaits, state, i, half, width, height, obstacles):
 
 
 @numba.njit(**_JIT)
-def simulate_robots(enabled, heading_rad, range_cm, rule_gait, robot_design, seeds,
+def simulate_robots(enabled, heading_rad, range_cm, rule_gait, pair_rules, robot_design, seeds,
                     kinds, mount_xy, half_spread, tactile_reach, half,
                     arena_f, obstacles, ir_lights, uv_lights, occluding, gaits,
                     max_steps, priority, out_success, out_steps, out_distance, path):
@@ -303,7 +319,7 @@ def simulate_robots(enabled, heading_rad, range_cm, rule_gait, robot_design, see
             bits = sense(pose, enabled[d], directions, range_cm[d], kinds, mount_xy,
                          half_spread, tactile_reach, width, height, obstacles,
                          ir_lights, uv_lights, occluding)
-            gait = rule_gait[d, choose_rule(bits, num_sensors, priority)]
+            gait = choose_gait(bits, rule_gait[d], pair_rules[d], num_sensors, priority)
             move(pose, gait, gaits, state, 0, half, width, height, obstacles)
             steps += 1
             if record and r == 0:

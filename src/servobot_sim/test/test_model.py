@@ -234,3 +234,25 @@ def test_arena_jitter_is_deterministic(rng):
     b = arena.jittered(np.random.default_rng(5)).obstacles
     np.testing.assert_array_equal(a, b)
     assert isinstance(arena, Arena)
+
+
+def test_pair_rules_fire_only_when_both_sensors_detect(params_dir):
+    from servobot_sim.controller import ReactiveController
+    from servobot_sim.design import design_to_dict, design_from_dict, load_design
+    design = load_design(params_dir / 'designs' / 'example_design.yaml')
+    design.pair_rules = np.array([[[0, 8, 3]]])  # tactile front-left AND uv front: gait 3
+    controller = ReactiveController(design)
+    assert controller.gait_for((1 << 0) | (1 << 8)) == 3
+    assert controller.gait_for(1 << 0) == design.rule_gait[0, 0]
+    assert controller.gait_for(1 << 8) == design.rule_gait[0, 8]
+    assert controller.gait_for(0) == design.rule_gait[0, 12]
+    again = design_from_dict(design_to_dict(design), 'memory')
+    np.testing.assert_array_equal(again.pair_rules, design.pair_rules)
+    scenario = scenario_for('double_ridge')
+    path = np.zeros((301, 3))
+    batch = evaluate_designs(design, np.array([[5]], dtype=np.uint64), scenario, path=path)
+    robot = LiveRobot(design, scenario, seed=5)
+    while not robot.finished():
+        robot.step(controller.gait_for(robot.sense()))
+    assert robot.steps == batch.trial_steps[0, 0]
+    np.testing.assert_array_equal(robot.pose, path[robot.steps])

@@ -102,10 +102,12 @@ def request_parts():
 
 def test_request_round_trip(request_parts):
     designs, seeds, scenario = request_parts
+    designs.pair_rules = np.array([[[1, 9, 4], [-1, 0, 0]]] * 4)
     parsed, parsed_seeds, parsed_scenario = parse_request(make_request(designs, seeds, scenario))
     np.testing.assert_array_equal(parsed.enabled, designs.enabled)
     np.testing.assert_array_equal(parsed.heading_deg, designs.heading_deg)
     np.testing.assert_array_equal(parsed.rule_gait, designs.rule_gait)
+    np.testing.assert_array_equal(parsed.pair_rules, designs.pair_rules)
     np.testing.assert_array_equal(parsed_seeds, seeds)
     np.testing.assert_array_equal(parsed_scenario.arena.obstacles, scenario.arena.obstacles)
     np.testing.assert_array_equal(parsed_scenario.gaits.table, scenario.gaits.table)
@@ -122,6 +124,7 @@ def test_request_round_trip(request_parts):
     ('arena.width_cm', lambda r: setattr(r.arena, 'width_cm', -3.0)),
     ('fitness.trial_combine', lambda r: setattr(r.fitness, 'trial_combine', 9)),
     ('sensor_enabled', lambda r: r.sensor_enabled.pop()),
+    ('pair_rules', lambda r: r.pair_rules.append(3)),
 ])
 def test_malformed_requests_name_the_field(request_parts, field, corrupt):
     request = make_request(*request_parts)
