@@ -120,5 +120,13 @@ def read_stats(run_dir):
     return rows
 
 
+def spin_until(node, done, timeout_s):
+    """Spin a test node (see the ros_node fixture) until done() or the timeout; return done()."""
+    deadline = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < deadline:
+        node.test_executor.spin_once(timeout_sec=0.05)
+    return done()
+
+
 def python():
     return sys.executable

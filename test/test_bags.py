@@ -6,20 +6,13 @@ import time
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
 
-from harness import executable, log_text, PARAMS, python, ROOT, wait_for
+from harness import executable, log_text, PARAMS, python, ROOT, spin_until, wait_for
 
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DESIGN = PARAMS / 'designs' / 'example_design.yaml'
 ENVIRONMENT = PARAMS / 'environments' / 'open_arena.yaml'
-
-
-def spin_until(node, done, timeout_s):
-    deadline = time.monotonic() + timeout_s
-    while not done() and time.monotonic() < deadline:
-        node.test_executor.spin_once(timeout_sec=0.05)
-    return done()
 
 
 def recorder(procs, name, bag, *params):
@@ -135,8 +128,8 @@ def test_record_a_lockstep_session_and_replay_it(procs, ros_node, tmp_path):
 
 
 def publisher(procs):
-    return procs.start('publisher', [python(), str(ROOT / 'test' / 'helpers' /
-                                                  'publish_sensor_state.py'), '100000000'])
+    helper = ROOT / 'test' / 'helpers' / 'publish_sensor_state.py'
+    return procs.start('publisher', [python(), str(helper), '100000000'])
 
 
 def recorded_steps(bag):

@@ -6,7 +6,7 @@ import subprocess
 import numpy as np
 from rclpy.qos import QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
 
-from harness import executable, log_text, PARAMS, wait_for
+from harness import executable, log_text, PARAMS, spin_until
 
 DESIGN = PARAMS / 'designs' / 'evolved_open_arena.yaml'
 OPEN = PARAMS / 'environments' / 'open_arena.yaml'
@@ -34,14 +34,6 @@ def start_emulator(procs, tmp_path, link, *options):
 def events(tmp_path):
     lines = (tmp_path / 'events.jsonl').read_text().splitlines()
     return [json.loads(line) for line in lines if line.strip()]
-
-
-def spin_until(node, done, timeout_s):
-    import time
-    deadline = time.monotonic() + timeout_s
-    while not done() and time.monotonic() < deadline:
-        node.test_executor.spin_once(timeout_sec=0.05)
-    return done()
 
 
 def test_controller_bridge_and_emulator_reach_the_target(procs, tmp_path):

@@ -5,14 +5,7 @@ import time
 import numpy as np
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
 
-from harness import executable, log_text, PARAMS, python, ROOT, worker_command
-
-
-def spin_until(node, done, timeout_s):
-    deadline = time.monotonic() + timeout_s
-    while not done() and time.monotonic() < deadline:
-        node.test_executor.spin_once(timeout_sec=0.05)
-    return done()
+from harness import executable, log_text, PARAMS, python, ROOT, spin_until, worker_command
 
 
 def test_sensor_state_arrives_intact_from_another_process(procs, ros_node):
