@@ -173,6 +173,20 @@ def test_sigkill_loses_only_the_last_moments_and_recovers(procs, tmp_path):
     assert steps == list(range(steps[0], steps[0] + len(steps)))
 
 
+def test_sqlite3_storage(procs, tmp_path):
+    bag = tmp_path / 'sqlite'
+    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]',
+                   '-p', 'storage:=sqlite3')
+    publisher(procs)
+    wait_for(lambda: 'recording /sensor_state (' in log_text(rec), 30, 'recording')
+    time.sleep(1.0)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == 0
+    assert list(bag.glob('*.db3'))
+    steps = recorded_steps(bag)
+    assert len(steps) > 30 and steps == list(range(steps[0], steps[0] + len(steps)))
+
+
 def test_split_by_duration(procs, tmp_path):
     bag = tmp_path / 'split'
     rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]',

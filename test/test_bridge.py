@@ -70,11 +70,17 @@ def test_corrupted_bytes_never_reach_the_topics_or_the_robot(procs, ros_node, tm
                                             .reliability))
     ros_node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append,
                                  QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    from servobot_msgs.msg import GaitCommand
+    bogus = ros_node.create_publisher(GaitCommand, 'gait_command',
+                                      QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     start_controller(procs)
     start_bridge(procs, link)
     emulator = start_emulator(procs, tmp_path, link, '--corrupt-rate', '0.01',
                               '--corrupt-incoming-rate', '0.01', '--duration-s', '8',
-                              '--seed', '9')
+                              '--seed', '9', '--frame-delay-s', '0.005')
+    assert spin_until(ros_node, lambda: len(states) > 20, 60)
+    for _ in range(3):  # gait 20 does not exist: the bridge must refuse it
+        bogus.publish(GaitCommand(gait=20, step=0))
     assert spin_until(ros_node, lambda: emulator.poll() is not None, 60)
     assert emulator.returncode == 0, log_text(emulator)
     spin_until(ros_node, lambda: False, 1.0)
@@ -85,6 +91,7 @@ def test_corrupted_bytes_never_reach_the_topics_or_the_robot(procs, ros_node, tm
     last = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
     assert int(last['frames_bad']) == stats['frames_corrupted'], (last, stats)
     assert int(last['frames_good']) == stats['frames_sent'] - stats['frames_corrupted']
+    assert int(last['commands_rejected']) == 3
 
     # Every published state is the bridge's reading of a clean frame, in order.
     logic = BridgeLogic(load_design(DESIGN), load_calibration(PARAMS /

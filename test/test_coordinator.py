@@ -69,6 +69,36 @@ def test_sigkill_of_a_worker_mid_run_changes_nothing(procs, tmp_path, reference)
     assert 'resending' in log_text(coordinator) or 'worker left' in log_text(coordinator)
 
 
+def test_a_hung_worker_has_its_designs_sent_elsewhere(procs, tmp_path, reference):
+    workers = [procs.start(f'w{i}', worker_command(f'hang_test_worker_{i}')) for i in range(2)]
+    coordinator = procs.start('coordinator', coordinator_command(
+        tmp_path / 'runs', 'hung', local_workers=0, **LONGER))
+    stats = tmp_path / 'runs' / 'hung' / 'stats.csv'
+    wait_for(lambda: stats.exists() and len(stats.read_text().splitlines()) > 5, 60,
+             'five generations')
+    workers[0].send_signal(signal.SIGSTOP)  # alive but hanging: only the timeout tells
+    try:
+        coordinator.wait(timeout=120)
+    finally:
+        workers[0].send_signal(signal.SIGCONT)
+    assert coordinator.returncode == 0, log_text(coordinator)
+    assert 'did not answer in 3 s' in log_text(coordinator)
+    assert read_stats(stats.parent) == reference['longer']
+
+
+def test_a_worker_answering_errors_has_its_designs_sent_elsewhere(procs, tmp_path, reference):
+    from harness import python, ROOT
+    procs.start('bad', [python(), str(ROOT / 'test' / 'helpers' / 'failing_worker.py')])
+    procs.start('good', worker_command('good_test_worker'))
+    coordinator = procs.start('coordinator', coordinator_command(
+        tmp_path / 'runs', 'errors', local_workers=0, **SMALL))
+    coordinator.wait(timeout=120)
+    text = log_text(coordinator)
+    assert coordinator.returncode == 0, text
+    assert 'worker /failing_worker/evaluate_designs failed' in text
+    assert read_stats(tmp_path / 'runs' / 'errors') == reference['small']
+
+
 def test_a_worker_started_mid_run_gets_work(procs, tmp_path):
     procs.start('w0', worker_command('late_test_worker_0'))
     coordinator = procs.start('coordinator', coordinator_command(

@@ -127,14 +127,11 @@ class BagWriter:
     def flush(self):
         """Write buffered messages to disk (the MCAP writer buffers a chunk in memory)."""
         storage = self.writer.storage
-        if hasattr(storage, 'close_chunk') and storage.chunk.msgs:
+        if hasattr(storage, 'close_chunk') and storage.chunk.msgs:  # MCAP
             storage.close_chunk()
-        for name in ('bio', 'db'):
-            handle = getattr(storage, name, None)
-            if handle is not None and hasattr(handle, 'flush'):
-                handle.flush()
-            if handle is not None and hasattr(handle, 'commit'):
-                handle.commit()
+            storage.bio.flush()
+        if hasattr(storage, 'conn'):  # SQLite3
+            storage.conn.commit()
 
     def close(self):
         if self.writer is not None:

@@ -9,7 +9,7 @@ plays the PBASIC program's loop with a simulated robot (servobot_sim's model)
 standing in for the real one: read the sensors, send a sensor frame, wait for
 the gait frame with a timeout, walk the gait or, without a valid frame for
 --watchdog-s, stand still. Switches inject line noise, corrupted and dropped
-bytes, reply delays and disconnection, for testing the bridge and rehearsing
+bytes, sensor delays and disconnection, for testing the bridge and rehearsing
 on a desk. With --events it writes one JSON line per event.
 """
 
@@ -177,6 +177,7 @@ class Emulator:
         return bytes(out), hit
 
     def cycle(self, now):
+        time.sleep(self.args.frame_delay_s)  # slow sensors: RCTIME can take ~0.1 s
         tactile = self.robot.sense() & 0x0F
         frame = SensorFrame(self.seq, tactile, tuple(self.readings()))
         self.flush_input()
@@ -267,6 +268,8 @@ def main(argv=None):
     parser.add_argument('--corrupt-incoming-rate', type=float, default=0.0,
                         help='probability that a byte received is corrupted')
     parser.add_argument('--drop-rate', type=float, default=0.0)
+    parser.add_argument('--frame-delay-s', type=float, default=0.0,
+                        help='extra time to read the sensors before each frame')
     parser.add_argument('--noise-rate', type=float, default=0.0,
                         help='probability per cycle of a burst of random bytes')
     parser.add_argument('--unplug-after-s', type=float, default=0.0)

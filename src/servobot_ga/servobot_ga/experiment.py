@@ -46,11 +46,13 @@ class Protocol:
     runs: int
     trials: int = 3
     assess_starts: int = 100
+    pairs_runs: int = 2  # the pair-rule controller: fewer runs, to fit the time budget
 
 
 PROTOCOLS = {
     'paper': Protocol(population_size=256, generations=512, runs=5),
-    'quick': Protocol(population_size=24, generations=6, runs=2, assess_starts=20),
+    'quick': Protocol(population_size=24, generations=6, runs=2, assess_starts=20,
+                      pairs_runs=1),
 }
 
 
@@ -120,8 +122,9 @@ class Experiment:
             if experiment not in self.experiments and not (
                     experiment == 'base' and 'generality' in self.experiments):
                 continue
+            count = self.protocol.pairs_runs if experiment == 'pairs' else self.protocol.runs
             for env in self.environments:
-                for k in range(self.protocol.runs):
+                for k in range(count):
                     runs.append(Run(experiment, env, 1000 + k,
                                     [self.environment_file(env, experiment == 'tall')],
                                     self.root / experiment / env / f'run{k}',

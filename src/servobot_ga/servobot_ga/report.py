@@ -368,7 +368,9 @@ def _markdown(experiment, base, tall, combined, matrix, timings, pairs):
                   'The same stack with 6 rules on *pairs* of sensors added to the 13 rules '
                   '(13 more bits each: on, sensor a, sensor b, gait; a pair rule fires when '
                   'both its sensors detect and is tried before the single rules). Pair '
-                  'rules start switched off, so evolution adds them only where they pay.', '',
+                  'rules start switched off, so evolution adds them only where they pay. '
+                  f'{p.pairs_runs} runs per environment (fewer than the base experiment\'s '
+                  f'{p.runs}, for time).', '',
                   '| environment | final elite % 13 rules → pairs | elite reaches target '
                   '13 rules → pairs | pair rules on in the best elite |', '|---|---|---|---|']
         for env in envs:
