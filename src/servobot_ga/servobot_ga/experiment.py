@@ -46,13 +46,16 @@ class Protocol:
     runs: int
     trials: int = 3
     assess_starts: int = 100
-    pairs_runs: int = 2  # the pair-rule controller: fewer runs, to fit the time budget
+    # Fewer runs for the combined evolution (7 times the work of a run) and the
+    # pair-rule controller, to fit the time budget.
+    combined_runs: int = 2
+    pairs_runs: int = 2
 
 
 PROTOCOLS = {
     'paper': Protocol(population_size=256, generations=512, runs=5),
     'quick': Protocol(population_size=24, generations=6, runs=2, assess_starts=20,
-                      pairs_runs=1),
+                      combined_runs=1, pairs_runs=1),
 }
 
 
@@ -131,7 +134,7 @@ class Experiment:
                                     PAIR_RULES if experiment == 'pairs' else 0))
         if 'combined' in self.experiments:
             files = [self.environment_file(env) for env in self.environments]
-            for k in range(self.protocol.runs):
+            for k in range(self.protocol.combined_runs):
                 runs.append(Run('combined', 'all_seven', 1000 + k, files,
                                 self.root / 'combined' / f'run{k}'))
         return runs

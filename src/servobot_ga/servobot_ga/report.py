@@ -294,7 +294,8 @@ def _markdown(experiment, base, tall, combined, matrix, timings, pairs):
         f'Wall time on this 2-core machine, two local workers per run: base experiment '
         f'{_group_time(timings, "base") / 60:.1f} min for {len(envs)} environments x '
         f'{p.runs} runs; tall obstacles {_group_time(timings, "tall") / 60:.1f} min; '
-        f'combined {_group_time(timings, "combined") / 60:.1f} min '
+        f'combined {_group_time(timings, "combined") / 60:.1f} min for {p.combined_runs} '
+        f'runs; pair rules {_group_time(timings, "pairs") / 60:.1f} min '
         '(process start, worker start and final validation included).', '',
         '## The paper\'s experiment', '',
         '| environment | final elite % | final mean % | first success (generation) | '
@@ -347,7 +348,8 @@ def _markdown(experiment, base, tall, combined, matrix, timings, pairs):
                   'Each environment\'s best elite (rows) assessed in every environment '
                   '(columns), % of fresh starts reaching the target'
                   + (', and the elite of one evolution over all seven environments at once '
-                     '(last row; its fitness is the mean over the seven).' if combined else '.'),
+                     f'(last row, best of {p.combined_runs} runs; its fitness is the mean over '
+                     'the seven).' if combined else '.'),
                   '', '![](results/generality.png)', '']
         header = '| evolved in \\ evaluated in | ' + ' | '.join(envs) + ' | mean |'
         lines += [header, '|' + '---|' * (len(envs) + 2)]
