@@ -271,16 +271,16 @@ def write_report(experiment, runs, out):
         plot_matrix(matrix, rows, envs, figures / 'generality.png',
                     'generality: elites in every environment')
     timings = experiment.timings()
-    text = _markdown(experiment, base, tall, combined, matrix, timings, pairs)
+    minutes = {}
+    for run in runs:  # the planned runs only: a folder may hold extra ones
+        key = str(run.folder.relative_to(experiment.root))
+        minutes[run.experiment] = minutes.get(run.experiment, 0.0) + timings.get(key, 0) / 60
+    text = _markdown(experiment, base, tall, combined, matrix, minutes, pairs)
     (out / 'results.md').write_text(text)
     return out / 'results.md'
 
 
-def _group_time(timings, prefix):
-    return sum(v for k, v in timings.items() if k.startswith(prefix))
-
-
-def _markdown(experiment, base, tall, combined, matrix, timings, pairs):
+def _markdown(experiment, base, tall, combined, matrix, minutes, pairs):
     p = experiment.protocol
     envs = list(base)
     lines = [
@@ -292,10 +292,10 @@ def _markdown(experiment, base, tall, combined, matrix, timings, pairs):
         f'last generation) assessed from {p.assess_starts} fresh random starts with freshly '
         'jittered obstacles.', '',
         f'Wall time on this 2-core machine, two local workers per run: base experiment '
-        f'{_group_time(timings, "base") / 60:.1f} min for {len(envs)} environments x '
-        f'{p.runs} runs; tall obstacles {_group_time(timings, "tall") / 60:.1f} min; '
-        f'combined {_group_time(timings, "combined") / 60:.1f} min for {p.combined_runs} '
-        f'runs; pair rules {_group_time(timings, "pairs") / 60:.1f} min '
+        f'{minutes.get("base", 0):.1f} min for {len(envs)} environments x '
+        f'{p.runs} runs; tall obstacles {minutes.get("tall", 0):.1f} min; '
+        f'combined {minutes.get("combined", 0):.1f} min for {p.combined_runs} '
+        f'runs; pair rules {minutes.get("pairs", 0):.1f} min '
         '(process start, worker start and final validation included).', '',
         '## The paper\'s experiment', '',
         '| environment | final elite % | final mean % | first success (generation) | '
