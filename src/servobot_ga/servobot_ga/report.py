@@ -339,10 +339,8 @@ def _markdown(experiment, base, tall, combined, matrix, minutes, pairs):
         lines += ['', f'Elites using IR: {ir_low} of {len(envs) * p.runs} runs with low '
                   f'obstacles, {ir_tall} of {len(envs) * p.runs} with tall ones. '
                   + ('Blocking the UV light made IR sensors more common.' if ir_tall > ir_low
-                     else 'Blocking the UV light did not make IR sensors more common: '
-                     'the IR lamps of these layouts are not placed where they would guide '
-                     'the robot round the obstacles that now hide the target, so the GA '
-                     'still does without them.'), '']
+                     else 'Blocking the UV light did not make IR sensors more common here.'),
+                  '']
     if matrix is not None:
         lines += ['## Future work (b): generality', '',
                   'Each environment\'s best elite (rows) assessed in every environment '
@@ -390,6 +388,16 @@ def _markdown(experiment, base, tall, combined, matrix, minutes, pairs):
               'reconstructions (the paper\'s Figs. 1, 2 and 5 and its measured gaits are not '
               'available); see the README. Nothing here was tuned to match the paper\'s '
               'numbers.', '']
+    ir_envs = [e for e in envs if base[e]['ir_used_runs'] * 2 > p.runs]
+    if ir_envs:
+        lamps = '; '.join(
+            f'{e}: IR lamp at '
+            + ', '.join(f'({x:.0f}, {y:.0f})' for x, y in base[e]['scenario'].arena.ir_lights)
+            for e in ir_envs)
+        lines += [f'IR is used by most runs in {", ".join(ir_envs)}. The paper does not say '
+                  'where its IR lamp stood; ours are placed as waypoints by the gaps of the '
+                  f'layouts ({lamps}), where an IR rule can steer the robot, so IR is no '
+                  'longer useless as it was in the paper.', '']
     return '\n'.join(lines)
 
 
