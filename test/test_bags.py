@@ -138,68 +138,59 @@ def recorded_steps(bag):
     return [store.deserialize_cdr(d, c.msgtype).step for c, _, d in read_messages(open_bag(bag))]
 
 
+def record_numbered_states(procs, bag, seconds, stop=signal.SIGINT, *params):
+    """Record /sensor_state from the numbering publisher for `seconds`, then stop the recorder."""
+    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]', *params)
+    publisher(procs)
+    wait_for(lambda: 'recording /sensor_state (' in log_text(rec), 30, 'recording')
+    time.sleep(seconds)
+    rec.send_signal(stop)
+    return rec.wait(timeout=20)
+
+
+def contiguous(steps):
+    return steps == list(range(steps[0], steps[0] + len(steps)))
+
+
 def test_sigint_mid_session_leaves_a_complete_bag(procs, tmp_path):
     bag = tmp_path / 'interrupted'
-    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]')
-    publisher(procs)
-    wait_for(lambda: bag.exists() and 'recording /sensor_state (' in log_text(rec), 30,
-             'recording')
-    time.sleep(1.5)
-    rec.send_signal(signal.SIGINT)
-    assert rec.wait(timeout=20) == 0
+    assert record_numbered_states(procs, bag, 1.5) == 0
     steps = recorded_steps(bag)
     # The publisher sends about 100 messages a second; none may be missing up to the cut.
-    assert len(steps) > 50 and steps == list(range(steps[0], steps[0] + len(steps)))
+    assert len(steps) > 50 and contiguous(steps)
     messages, _ = mcap_contents(bag)
     assert len(messages['/sensor_state']) == len(steps)
 
 
 def test_sigkill_loses_only_the_last_moments_and_recovers(procs, tmp_path):
     bag = tmp_path / 'killed'
-    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]',
-                   '-p', 'flush_period_s:=0.2')
-    publisher(procs)
-    wait_for(lambda: 'recording /sensor_state (' in log_text(rec), 30, 'recording')
-    time.sleep(1.5)
-    rec.send_signal(signal.SIGKILL)
-    rec.wait()
+    record_numbered_states(procs, bag, 1.5, signal.SIGKILL, '-p', 'flush_period_s:=0.2')
     from servobot_bridge.bags import BagError, open_bag, recover_bag
     with pytest.raises(BagError, match='bag_recover'):
         open_bag(bag)
     recovered = recover_bag(bag, tmp_path / 'recovered')
     steps = recorded_steps(tmp_path / 'recovered')
     # ~1.5 s at 100 messages a second, less what came after the last flush (0.2 s)
-    assert recovered == len(steps) > 50
-    assert steps == list(range(steps[0], steps[0] + len(steps)))
+    assert recovered == len(steps) > 50 and contiguous(steps)
 
 
 def test_sqlite3_storage(procs, tmp_path):
     bag = tmp_path / 'sqlite'
-    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]',
-                   '-p', 'storage:=sqlite3')
-    publisher(procs)
-    wait_for(lambda: 'recording /sensor_state (' in log_text(rec), 30, 'recording')
-    time.sleep(1.0)
-    rec.send_signal(signal.SIGINT)
-    assert rec.wait(timeout=20) == 0
+    assert record_numbered_states(procs, bag, 1.0, signal.SIGINT, '-p',
+                                  'storage:=sqlite3') == 0
     assert list(bag.glob('*.db3'))
     steps = recorded_steps(bag)
-    assert len(steps) > 30 and steps == list(range(steps[0], steps[0] + len(steps)))
+    assert len(steps) > 30 and contiguous(steps)
 
 
 def test_split_by_duration(procs, tmp_path):
     bag = tmp_path / 'split'
-    rec = recorder(procs, 'recorder', bag, '-p', 'topics:=[/sensor_state]',
-                   '-p', 'max_bag_duration_s:=0.5')
-    publisher(procs)
-    wait_for(lambda: 'recording /sensor_state (' in log_text(rec), 30, 'recording')
-    time.sleep(2.0)
-    rec.send_signal(signal.SIGINT)
-    assert rec.wait(timeout=20) == 0
+    assert record_numbered_states(procs, bag, 2.0, signal.SIGINT, '-p',
+                                  'max_bag_duration_s:=0.5') == 0
     parts = sorted(tmp_path.glob('split_*'))
     assert len(parts) >= 3
     steps = [s for part in parts for s in recorded_steps(part)]
-    assert len(steps) > 100 and steps == list(range(steps[0], steps[0] + len(steps)))
+    assert len(steps) > 100 and contiguous(steps)
 
 
 def test_clear_errors_and_nothing_overwritten(procs, tmp_path):
