@@ -20,7 +20,7 @@ from rosbags.interfaces import QosDurability, QosReliability
 from servobot_sim.ros_params import declare
 
 from servobot_bridge.bags import BagError, open_bag, read_messages
-from servobot_bridge.ros_types import message_class
+from servobot_bridge.ros_types import message_class, parse_assignments
 
 
 def _qos_of(connection):
@@ -60,14 +60,7 @@ class Player(Node):
         if not paths:
             raise ValueError("node player: parameter 'bag_paths' is required")
         self.topics = {t for t in topics if t} or None
-        self.remap = {}
-        for pair in remaps:
-            if pair:
-                source, sep, target = pair.partition('=')
-                if not sep or not target:
-                    raise ValueError(f"node player: parameter 'remap' entry {pair!r} is not "
-                                     'from=to')
-                self.remap[source] = target
+        self.remap = dict(parse_assignments(remaps, 'player', 'remap', 'from=to'))
         try:
             self.readers = [open_bag(p) for p in paths]
         except BagError as error:

@@ -17,7 +17,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from servobot_sim.ros_params import declare, spin_node
 
 from servobot_bridge.bags import BagError, BagWriter
-from servobot_bridge.ros_types import message_class
+from servobot_bridge.ros_types import message_class, parse_assignments
 
 DEFAULT_TOPICS = ['/sensor_state', '/gait_command', '/pose', '/generation_stats']
 
@@ -54,14 +54,9 @@ class Recorder(Node):
         except BagError as error:
             raise ValueError(f'node recorder: {error}') from None
         self.subscriptions_by_topic = {}
-        for pair in topic_types:
-            if pair:
-                topic, sep, type_name = pair.partition('=')
-                if not sep or not type_name:
-                    raise ValueError(f"node recorder: parameter 'topic_types' entry {pair!r} "
-                                     'is not topic=type')
-                self._subscribe(topic, type_name, reliable=True, transient_local=False,
-                                strict=True)
+        for topic, type_name in parse_assignments(topic_types, 'recorder', 'topic_types',
+                                                  'topic=type'):
+            self._subscribe(topic, type_name, reliable=True, transient_local=False, strict=True)
         self.create_timer(discovery_s, self.discover)
         self.create_timer(self.flush_period_s, self.bag.flush)
         self.get_logger().info(f'waiting for {", ".join(self.wanted)} to record them into '

@@ -3,6 +3,23 @@
 import importlib
 
 
+def parse_assignments(entries, node, parameter, form):
+    """
+    Split a string-array parameter of `left=right` entries into pairs (empty entries skipped).
+
+    A malformed entry raises ValueError naming the node, the parameter and the entry.
+    """
+    pairs = []
+    for entry in entries:
+        if entry:
+            left, sep, right = entry.partition('=')
+            if not sep or not left or not right:
+                raise ValueError(f'node {node}: parameter {parameter!r} entry {entry!r} is not '
+                                 f'{form}')
+            pairs.append((left, right))
+    return pairs
+
+
 def message_class(type_name):
     """Return the Python class of a message type name, or raise ValueError naming it."""
     parts = type_name.split('/')

@@ -47,8 +47,6 @@ class Dispatcher:
         self.workers = {}
         self._last_discovery = -1e9
         self._completed = collections.deque()
-        self.resent = 0
-        self.ignored_replies = 0
 
     def discover(self, force=False):
         now = time.monotonic()
@@ -117,16 +115,14 @@ class Dispatcher:
     def _collect(self, future, in_flight, answers, pending, chunks):
         entry = in_flight.pop(id(future), None)
         if entry is None:
-            self.ignored_replies += 1  # a late reply to a request already given up on
-            return
+            return  # a late reply to a request already given up on
         _, name, index, _ = entry
         worker = self._release(name)
         response = future.result() if not future.cancelled() else None
         a, b = chunks[index]
         if response is not None and response.success and len(response.fitness) == b - a:
             if index in answers:
-                self.ignored_replies += 1
-                return
+                return  # a duplicate: the chunk was answered by another worker
             answers[index] = response
             if worker is not None:
                 worker.answered += 1
@@ -141,7 +137,6 @@ class Dispatcher:
     def _requeue(self, index, pending, answers):
         if index not in answers and index not in pending:
             pending.appendleft(index)
-            self.resent += 1
 
     def _expire(self, in_flight, pending, answers):
         now = time.monotonic()
