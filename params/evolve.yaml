@@ -33,6 +33,7 @@ coordinator:
     rule_priority: lowest_index
     # distribution
     local_workers: 2         # 0: use only workers already running on the ROS domain
+    min_workers: 0           # wait for this many workers before the first generation
     request_timeout_s: 10.0
     no_worker_timeout_s: 60.0
     batches_per_worker: 2

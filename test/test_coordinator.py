@@ -91,7 +91,7 @@ def test_a_worker_answering_errors_has_its_designs_sent_elsewhere(procs, tmp_pat
     procs.start('bad', [python(), str(ROOT / 'test' / 'helpers' / 'failing_worker.py')])
     procs.start('good', worker_command('good_test_worker'))
     coordinator = procs.start('coordinator', coordinator_command(
-        tmp_path / 'runs', 'errors', local_workers=0, **SMALL))
+        tmp_path / 'runs', 'errors', local_workers=0, min_workers=2, **SMALL))
     coordinator.wait(timeout=120)
     text = log_text(coordinator)
     assert coordinator.returncode == 0, text

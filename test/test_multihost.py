@@ -68,7 +68,7 @@ def test_three_hosts_give_the_one_host_result(procs, tmp_path, hosts):
                            env=env) for host in ('w1', 'w2')]
     wait_for(lambda: all('serving' in log_text(w) for w in workers), 60, 'both workers')
     coordinator = procs.start('coordinator', in_host(hosts['c'], coordinator_command(
-        tmp_path / 'runs', 'three_hosts', local_workers=0, **RUN)), env=env)
+        tmp_path / 'runs', 'three_hosts', local_workers=0, min_workers=2, **RUN)), env=env)
     coordinator.wait(timeout=180)
     text = log_text(coordinator)
     assert coordinator.returncode == 0, text

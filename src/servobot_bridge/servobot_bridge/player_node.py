@@ -125,6 +125,9 @@ def main(args=None):
     except (ValueError, BagError) as error:
         print(f'error: {error}', file=sys.stderr)
         code = 2
+    except Exception:
+        if rclpy.ok():  # else a signal shut the context down mid-call: a clean stop
+            raise
     finally:
         if player is not None:
             player.destroy_node()

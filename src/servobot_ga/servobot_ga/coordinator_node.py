@@ -134,6 +134,8 @@ class Coordinator(Node):
             'lowest_index (tactile first) or highest_index (paper: unstated).')
         add('local_workers', 2, 'Worker processes this coordinator starts and stops '
             'itself; 0 uses only workers already on the domain.', 0, 256)
+        add('min_workers', 0, 'Wait for this many workers before the first generation (at '
+            'most no_worker_timeout_s); results do not depend on it.', 0, 100000)
         add('request_timeout_s', 10.0, 'A request unanswered this long goes to another '
             'worker (s).', 0.1, 3600.0)
         add('no_worker_timeout_s', 60.0, 'With no worker for this long, checkpoint and exit '
@@ -158,6 +160,10 @@ class Coordinator(Node):
         names = ', '.join(s.arena.name for s in self.scenarios)
         log.info(f'evolving {self.settings.population_size} x {self.settings.generations} '
                  f'in {names}, output in {self.folder.path}')
+        if self.p['min_workers']:
+            found = self.dispatcher.wait_for_workers(self.p['min_workers'],
+                                                     self.p['no_worker_timeout_s'])
+            log.info(f'{found} workers ready (waited for {self.p["min_workers"]})')
         started = time.monotonic()
         first_generation = self.ga.generation
         while not self.ga.done:
@@ -238,6 +244,15 @@ def check_params_files(argv):
             load_yaml(value)
 
 
+def interrupted(node):
+    """Checkpoint after Ctrl-C or SIGTERM and say how to resume; return the exit code."""
+    if node is not None:
+        node.checkpoint()
+        print(f'interrupted: checkpoint of generation {node.ga.generation} in '
+              f'{node.folder.checkpoint}; resume with resume:=true', file=sys.stderr)
+    return 130
+
+
 def main(args=None):
     argv = sys.argv if args is None else args
     try:
@@ -252,11 +267,7 @@ def main(args=None):
         node = Coordinator()
         node.run()
     except (KeyboardInterrupt, ExternalShutdownException):
-        if node is not None:
-            node.checkpoint()
-            print(f'interrupted: checkpoint of generation {node.ga.generation} in '
-                  f'{node.folder.checkpoint}; resume with resume:=true', file=sys.stderr)
-        code = 130
+        code = interrupted(node)
     except NoWorkersError as error:
         node.checkpoint()
         print(f'error: {error}; checkpoint of generation {node.ga.generation} in '
@@ -265,6 +276,12 @@ def main(args=None):
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)
         code = 2
+    except Exception:
+        # Ctrl-C or SIGTERM shuts the context down; an rcl call under way can then fail
+        # with RCLError instead of ExternalShutdownException. That is an interruption.
+        if rclpy.ok():
+            raise
+        code = interrupted(node)
     finally:
         if node is not None:
             node.close()

@@ -63,6 +63,14 @@ class Dispatcher:
             self.node.destroy_client(worker.client)
             self.node.get_logger().warning(f'worker left: {name}')
 
+    def wait_for_workers(self, count, timeout_s):
+        """Spin until `count` workers are ready (or timeout_s passes); return how many are."""
+        deadline = time.monotonic() + timeout_s
+        while len(self.ready_workers()) < count and time.monotonic() < deadline:
+            self.discover(force=True)
+            self.executor.spin_once(timeout_sec=0.1)
+        return len(self.ready_workers())
+
     def ready_workers(self):
         now = time.monotonic()
         return [w for w in self.workers.values()

@@ -55,6 +55,11 @@ def spin_node(factory, args=None):
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)
         sys.exit(2)
+    except Exception:
+        # Ctrl-C or SIGTERM shuts the context down; a spin already under way can then
+        # fail with RCLError instead of ExternalShutdownException. That is a clean stop.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
