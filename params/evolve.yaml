@@ -40,8 +40,8 @@ coordinator:
     min_workers: 0           # wait for this many workers before the first generation
     request_timeout_s: 10.0
     no_worker_timeout_s: 60.0
-    batches_per_worker: 2    # a request carries the designs left / (2 x workers), x its speed
-    min_chunk_designs: 8     # ... but at least 8
+    batches_per_worker: 1    # requests per worker and generation: its share (n / workers x its speed) in 1
+    min_chunk_designs: 8     # ... each at least 8 designs
     verify_fraction: 0.02    # share of answers re-evaluated on a second worker
     worker_group: ""         # service namespace of the workers to use ("" = root)
     checkpoint_every: 10

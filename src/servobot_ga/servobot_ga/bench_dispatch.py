@@ -42,7 +42,7 @@ def arguments(description: str, argv: list[str] | None,
     parser.add_argument('--population', type=int, default=256)
     parser.add_argument('--workers', type=int, default=workers)
     parser.add_argument('--seed', type=int, default=1)
-    parser.add_argument('--batches-per-worker', type=int, default=2)
+    parser.add_argument('--batches-per-worker', type=int, default=1)
     parser.add_argument('--min-chunk-designs', type=int, default=8)
     parser.add_argument('--slowdown', type=float, default=2.0,
                         help='bench_unequal: how many times slower the slow worker is')

@@ -121,7 +121,7 @@ class Dispatcher:
     """Keep every worker busy with chunks of a generation; collect and check their answers."""
 
     def __init__(self, node, executor, request_timeout_s=30.0, no_worker_timeout_s=60.0,
-                 batches_per_worker=2, max_in_flight=2, discovery_period_s=0.5,
+                 batches_per_worker=1, max_in_flight=2, discovery_period_s=0.5,
                  min_chunk_designs=8, verify_fraction=0.0, worker_group='',
                  private_group=None, dead_services=None, seed=0, referee=None):
         self.node = node
@@ -297,11 +297,12 @@ class Dispatcher:
     def _cut(self, gen, worker, ready):
         p, start = gen.cursor
         n = len(gen.problems[p][0])
-        workers = len(ready)
-        # One worker has nobody to be balanced against: its share is all that is left, one
-        # request per problem, as every request costs both sides some CPU.
-        parts = self.batches_per_worker * workers if workers > 1 else 1
-        share = math.ceil(gen.left_to_cut() / parts * self._speed_share(worker, ready))
+        # Each worker's share of a problem is fixed by its speed: n / workers x its speed
+        # over the mean, in batches_per_worker requests. Every request costs both sides
+        # CPU beyond the kernel (about a millisecond), so the default is one request per
+        # worker and generation; a lone worker gets the problem whole.
+        parts = self.batches_per_worker * len(ready) if len(ready) > 1 else 1
+        share = math.ceil(n / parts * self._speed_share(worker, ready))
         stop = min(n, start + max(self.min_chunk_designs, share))
         gen.cursor = [p + 1, 0] if stop == n else [p, stop]
         return _Job(p, np.arange(start, stop))
