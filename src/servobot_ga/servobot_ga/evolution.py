@@ -21,7 +21,8 @@ from servobot_sim.model.sensor_base import NUM_SENSORS, SENSOR_NAMES
 from servobot_sim.model.splitmix import mix64
 
 from servobot_ga.genome import GenomeLayout
-from servobot_ga.operators import bit_flip_mutation, roulette_select, segment_crossover
+from servobot_ga.operators import (crossover_apply, crossover_draws, roulette_pick,
+                                   roulette_weights_usable)
 
 _MASK64 = (1 << 64) - 1
 
@@ -75,6 +76,16 @@ def generation_rng(run_seed: int, generation: int) -> np.random.Generator:
     return np.random.default_rng([run_seed & _MASK64, generation, 0x6A177E12])
 
 
+@dataclasses.dataclass
+class BreedingDraws:
+    """The random numbers of one breeding, in the order they are drawn."""
+
+    selection: np.ndarray  # uniforms of roulette selection (or uniform parent indices)
+    crossing: np.ndarray   # one uniform per pair: it crosses when below crossover_rate
+    cuts: np.ndarray       # (pairs, segments) cut points
+    mutation: np.ndarray   # (children, genome length) uniforms: a bit flips below its rate
+
+
 class GeneticAlgorithm:
     """Roulette selection, per-set single-point crossover, adaptive bit-flip mutation."""
 
@@ -99,6 +110,9 @@ class GeneticAlgorithm:
         self.evaluated_fitness: np.ndarray | None = None
         self.segments = layout.segments()
         self.rule_mask = layout.rule_mask()
+        # The next breeding's random numbers, drawn ahead by prepare_breeding (while the
+        # workers compute) from a copy of the generator: (draws, the copy after them).
+        self._prepared: tuple[BreedingDraws, np.random.Generator] | None = None
 
     @property
     def done(self) -> bool:
@@ -151,22 +165,50 @@ class GeneticAlgorithm:
         self.generation += 1
         return record
 
+    def prepare_breeding(self) -> None:
+        """
+        Draw the next breeding's random numbers now, before the fitness is known.
+
+        Nothing the GA reports changes (state_dict still holds the generator as it
+        was): tell uses these draws when selection is by fitness, as it nearly always
+        is; when it is uniform (all fitness equal) they are dropped and drawn anew.
+        The results are those of drawing in tell.
+        """
+        if self._prepared is None:
+            ahead = np.random.Generator(type(self.rng.bit_generator)())
+            ahead.bit_generator.state = self.rng.bit_generator.state
+            self._prepared = (self._draw(ahead, by_fitness=True), ahead)
+
+    def _draw(self, rng, by_fitness):
+        """Draw a breeding's random numbers from rng, in the order breeding uses them."""
+        n = self.settings.population_size
+        children = n - self.settings.elitism
+        pairs = (children + 1) // 2
+        selection = rng.random(2 * pairs) if by_fitness \
+            else rng.integers(0, n, size=2 * pairs)
+        crossing, cuts = crossover_draws(pairs, self.segments, rng)
+        mutation = rng.random((children, self.layout.length))
+        return BreedingDraws(selection, crossing, cuts, mutation)
+
     def _breed(self, fitness, order, any_success):
         s = self.settings
-        n = s.population_size
-        elite = self.population[order[:s.elitism]]
-        children_needed = n - s.elitism
-        pairs = (children_needed + 1) // 2
-        parents = roulette_select(fitness, 2 * pairs, self.rng)
-        child_a, child_b = segment_crossover(self.population[parents[:pairs]],
-                                             self.population[parents[pairs:]],
-                                             self.segments, s.crossover_rate, self.rng)
-        children = np.concatenate([child_a, child_b])[:children_needed]
+        by_fitness = roulette_weights_usable(fitness)
+        prepared, self._prepared = self._prepared, None
+        if prepared is not None and by_fitness:
+            draws, self.rng = prepared
+        else:
+            draws = self._draw(self.rng, by_fitness)
+        parents = roulette_pick(fitness, draws.selection) if by_fitness else draws.selection
+        pairs = len(draws.crossing)
+        child_a, child_b = crossover_apply(self.population[parents[:pairs]],
+                                           self.population[parents[pairs:]], self.segments,
+                                           draws.crossing < s.crossover_rate, draws.cuts)
+        children = np.concatenate([child_a, child_b])[:len(draws.mutation)]
         other_rate = s.mutation_rate_after_success if any_success \
             else s.mutation_rate_before_success
         rates = np.where(self.rule_mask, s.rule_mutation_rate, other_rate)
-        children = bit_flip_mutation(children, rates, self.rng)
-        return np.concatenate([elite, children])
+        children = children ^ (draws.mutation < rates).astype(children.dtype)
+        return np.concatenate([self.population[order[:s.elitism]], children])
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """Return everything needed to resume: population, logbook, RNG state."""
@@ -200,3 +242,4 @@ class GeneticAlgorithm:
             self.evaluated_fitness = np.array(state['evaluated_fitness'], dtype=np.float64)
         self.logbook = json.loads(str(state['logbook']))
         self.rng.bit_generator.state = json.loads(str(state['rng_state']))
+        self._prepared = None

@@ -12,12 +12,30 @@ def roulette_select(fitness: npt.ArrayLike, count: int,
     Fitness below zero is shifted up to zero first; a population whose fitness
     is all zero (or all equal after the shift) is selected uniformly.
     """
+    if not roulette_weights_usable(fitness):
+        return rng.integers(0, len(np.asarray(fitness)), size=count)
+    return roulette_pick(fitness, rng.random(count))
+
+
+def roulette_weights_usable(fitness: npt.ArrayLike) -> bool:
+    """Return whether fitness gives selection weights (else selection is uniform)."""
+    fitness = np.asarray(fitness, dtype=np.float64)
+    total = (fitness - min(0.0, fitness.min())).sum()
+    return bool(np.isfinite(total) and total > 0.0)
+
+
+def roulette_pick(fitness: npt.ArrayLike, uniforms: np.ndarray) -> np.ndarray:
+    """
+    Return the parents that uniforms in [0, 1) pick, in proportion to fitness.
+
+    The arithmetic of numpy's Generator.choice(n, p=...) given the same uniforms,
+    so that the draws can be made before the fitness is known.
+    """
     fitness = np.asarray(fitness, dtype=np.float64)
     weights = fitness - min(0.0, fitness.min())
-    total = weights.sum()
-    if not np.isfinite(total) or total <= 0.0:
-        return rng.integers(0, len(fitness), size=count)
-    return rng.choice(len(fitness), size=count, p=weights / total)
+    cdf = (weights / weights.sum()).cumsum()
+    cdf /= cdf[-1]
+    return cdf.searchsorted(uniforms, side='right').astype(np.int64)
 
 
 def segment_crossover(parents_a: np.ndarray, parents_b: np.ndarray,
@@ -30,28 +48,45 @@ def segment_crossover(parents_a: np.ndarray, parents_b: np.ndarray,
     point c is drawn in [start + 1, stop - 1]; the first child takes a's bits
     before c and b's from c on, the second child the reverse.
     """
-    pairs = len(parents_a)
-    child_a = parents_a.copy()
-    child_b = parents_b.copy()
-    crossing = rng.random(pairs) < rate
-    positions = np.arange(parents_a.shape[1])
-    # The cuts are drawn segment by segment (the draw order is part of the results);
-    # the mask is then built in one whole-array step: each position compares itself
-    # with its own segment's cut. Positions outside every segment are never taken.
-    cuts = np.empty((pairs, len(segments) + 1), dtype=np.int64)
-    cuts[:, -1] = positions.size  # the column of positions outside every segment
-    segment_of = np.full(positions.size, len(segments))
+    crossing, cuts = crossover_draws(len(parents_a), segments, rng)
+    return crossover_apply(parents_a, parents_b, segments, crossing < rate, cuts)
+
+
+def crossover_draws(pairs: int, segments: list[tuple[int, int]],
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Draw a crossover's random numbers: (one uniform per pair, cuts of shape (pairs, segments)).
+
+    The cuts are drawn segment by segment (the draw order is part of the results).
+    """
+    crossing = rng.random(pairs)
+    cuts = np.empty((pairs, len(segments)), dtype=np.int64)
     for index, (start, stop) in enumerate(segments):
-        if np.any(segment_of[start:stop] != len(segments)):
-            raise ValueError(f'segments overlap at ({start}, {stop})')
-        segment_of[start:stop] = index
         cuts[:, index] = rng.integers(start + 1, stop, size=pairs) if stop - start > 1 \
             else stop
-    take_b = positions[None, :] >= cuts[:, segment_of]
+    return crossing, cuts
+
+
+def crossover_apply(parents_a: np.ndarray, parents_b: np.ndarray,
+                    segments: list[tuple[int, int]], crossing: np.ndarray,
+                    cuts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cross the pairs where crossing is true at cuts (from crossover_draws)."""
+    positions = np.arange(parents_a.shape[1])
+    # The mask is built in one whole-array step: each position compares itself with its
+    # own segment's cut. Positions outside every segment are never taken (their column
+    # is the genome's length).
+    segment_of = np.full(positions.size, len(segments))
+    taken_to = 0
+    for index in sorted(range(len(segments)), key=lambda k: segments[k]):
+        start, stop = segments[index]
+        if start < taken_to:
+            raise ValueError(f'segments overlap at ({start}, {stop})')
+        taken_to = max(taken_to, stop)
+        segment_of[start:stop] = index
+    all_cuts = np.concatenate([cuts, np.full((len(cuts), 1), positions.size)], axis=1)
+    take_b = positions[None, :] >= all_cuts[:, segment_of]
     take_b &= crossing[:, None]
-    child_a[take_b] = parents_b[take_b]
-    child_b[take_b] = parents_a[take_b]
-    return child_a, child_b
+    return np.where(take_b, parents_b, parents_a), np.where(take_b, parents_a, parents_b)
 
 
 def bit_flip_mutation(genomes: np.ndarray, rates: float | np.ndarray,

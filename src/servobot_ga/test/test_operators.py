@@ -229,3 +229,33 @@ def test_crossover_never_cuts_a_one_bit_set_and_cuts_a_two_bit_set_in_its_middle
                                    np.random.default_rng(9))
     assert np.all(child_a[:, 0] == 0)                             # one bit: a's
     assert np.all(child_a[:, 1] == 0) and np.all(child_a[:, 2] == 1)  # the only cut
+
+
+def test_breeding_drawn_ahead_gives_the_same_generations_and_checkpoints():
+    # prepare_breeding draws before the fitness is known (while workers compute); the
+    # generations must be those of drawing in tell, also when selection falls back to
+    # uniform (all fitness equal) and when a checkpoint is taken between the two.
+    settings = GASettings(population_size=30, generations=100, elitism=2)
+    plain, ahead = GeneticAlgorithm(settings, seed=5), GeneticAlgorithm(settings, seed=5)
+    rng = np.random.default_rng(8)
+    for generation in range(12):
+        fitness = np.zeros(30) if generation in (3, 4) else rng.random(30) * 10 - 2
+        successes = rng.integers(0, 2, 30) * (generation > 6)
+        ahead.prepare_breeding()
+        if generation == 8:  # resume from a checkpoint taken after the draw ahead
+            resumed = GeneticAlgorithm(settings, seed=5)
+            resumed.load_state_dict(ahead.state_dict())
+            ahead = resumed
+        plain.tell(fitness, successes)
+        ahead.tell(fitness, successes)
+        np.testing.assert_array_equal(ahead.population, plain.population)
+    assert plain.rng.bit_generator.state == ahead.rng.bit_generator.state
+
+
+def test_roulette_pick_is_numpys_weighted_choice_given_the_same_uniforms():
+    from servobot_ga.operators import roulette_pick
+    fitness = np.random.default_rng(3).random(40) * 5 - 1
+    weights = fitness - fitness.min()
+    expected = np.random.default_rng(4).choice(40, size=500, p=weights / weights.sum())
+    picked = roulette_pick(fitness, np.random.default_rng(4).random(500))
+    np.testing.assert_array_equal(picked, expected)

@@ -1,4 +1,4 @@
-"""How the dispatcher cuts a generation: guided chunks, scaled by each worker's speed."""
+"""How the dispatcher cuts a generation: each worker's share, scaled by its speed."""
 
 import numpy as np
 
@@ -13,10 +13,10 @@ def generation(n=256):
     return _Generation([(designs, np.zeros((n, 3), dtype=np.uint64), scenario)])
 
 
-def cutter():
+def cutter(batches_per_worker=1):
     # _cut reads only these two settings; no node or executor is needed to cut.
     dispatcher = Dispatcher.__new__(Dispatcher)
-    dispatcher.batches_per_worker, dispatcher.min_chunk_designs = 2, 8
+    dispatcher.batches_per_worker, dispatcher.min_chunk_designs = batches_per_worker, 8
     return dispatcher
 
 
@@ -26,17 +26,36 @@ def test_a_lone_worker_gets_the_generation_whole():
     assert len(job.indices) == 256
 
 
-def test_chunks_shrink_and_follow_the_workers_speed():
-    fast, slow = _Worker('fast', None), _Worker('slow', None)
+def test_equal_workers_get_one_request_each_by_default():
+    a, b = _Worker('a', None), _Worker('b', None)
     gen, dispatcher = generation(), cutter()
-    # Speed unknown: the guided share, left / (2 x 2 workers).
-    assert len(dispatcher._cut(gen, fast, [fast, slow]).indices) == 64
+    assert [len(dispatcher._cut(gen, w, [a, b]).indices) for w in (a, b)] == [128, 128]
+    assert not gen.left_to_cut()
+
+
+def test_shares_follow_the_workers_speed():
+    fast, slow = _Worker('fast', None), _Worker('slow', None)
     fast.design_s, slow.design_s = 1e-4, 2e-4  # slow at half speed
-    a = len(dispatcher._cut(gen, fast, [fast, slow]).indices)
-    b = len(dispatcher._cut(gen, slow, [fast, slow]).indices)
-    assert a == 64 and b == 22  # 192 / 4 x 4/3, then 128 / 4 x 2/3, rounded up
-    sizes = [a, b]
+    gen, dispatcher = generation(), cutter()
+    first = dispatcher._cut(gen, fast, [fast, slow]).indices
+    second = dispatcher._cut(gen, slow, [fast, slow]).indices
+    assert len(first) == 171 and len(second) == 85  # 128 x 4/3 rounded up, then the rest
+    assert first[0] == 0 and second[0] == 171 and second[-1] == 255 and not gen.left_to_cut()
+
+
+def test_batches_per_worker_cuts_each_share_into_that_many_requests():
+    fast, slow = _Worker('fast', None), _Worker('slow', None)
+    fast.design_s, slow.design_s = 1e-4, 2e-4
+    gen, dispatcher = generation(), cutter(batches_per_worker=2)
+    sizes = [len(dispatcher._cut(gen, w, [fast, slow]).indices) for w in (fast, slow, fast)]
+    assert sizes == [86, 43, 86]  # 64 x 4/3 and 64 x 2/3, rounded up
+    assert len(dispatcher._cut(gen, slow, [fast, slow]).indices) == 256 - sum(sizes)
+
+
+def test_a_chunk_is_never_below_min_chunk_designs():
+    workers = [_Worker(str(k), None) for k in range(64)]
+    gen, dispatcher = generation(), cutter()
+    sizes = []
     while gen.left_to_cut():
-        sizes.append(len(dispatcher._cut(gen, slow, [fast, slow]).indices))
-    assert sum(sizes) + 64 == 256
-    assert sizes[2:] == sorted(sizes[2:], reverse=True) and min(sizes[:-1]) == 8  # the rest
+        sizes.append(len(dispatcher._cut(gen, workers[len(sizes)], workers).indices))
+    assert sizes == [8] * 32  # 256 / 64 = 4 is below the minimum of 8

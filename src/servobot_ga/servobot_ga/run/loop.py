@@ -5,8 +5,9 @@ The generation loop, shared by the coordinator and the benchmarks.
 
 Each generation's problems go to `evaluator.evaluate_all` (a Dispatcher, or
 InProcess here); the previous generation's output work (after_generation:
-statistics, files, messages) runs while the workers compute the next one, so
-it is off the generational barrier. Nothing here imports rclpy.
+statistics, files, messages) and the next breeding's random draws
+(`GeneticAlgorithm.prepare_breeding`) run while the workers compute, so they
+are off the generational barrier. Nothing here imports rclpy.
 """
 
 from __future__ import annotations
@@ -108,9 +109,14 @@ def evolve(ga: GeneticAlgorithm, scenarios: Scenario | Sequence[Scenario], run_s
         started = time.monotonic()
         problems = generation_problems(ga, scenarios, run_seed)
         task = _Once(after_generation, previous)
+
+        def meanwhile():
+            task()  # first: it may checkpoint the GA, whose state the next call leaves alone
+            ga.prepare_breeding()
+
         try:
             results = evaluator.evaluate_all(
-                [(p.designs, p.seeds, p.scenario) for p in problems], task)
+                [(p.designs, p.seeds, p.scenario) for p in problems], meanwhile)
         finally:
             task()
         record = tell_generation(ga, results, started, max_fitness,

@@ -3,13 +3,13 @@ Spreading a generation over the EvaluateDesigns workers on the ROS domain.
 
 The generation loop calls `Dispatcher.evaluate_all` outside any callback; it
 issues call_async to the workers and spins the node's executor until every
-design has an answer. Work is cut as it is handed out (guided self-scheduling:
-each request carries a share of what is left, scaled by the worker's speed, so
-chunks shrink toward the end of a generation and a slow worker holds only a
-small one; a lone worker gets a generation in one request), every worker keeps
-`max_in_flight` requests queued so it never waits for the network, and a worker
-that runs dry while another's chunk is overdue (in flight for several times what
-it should take) takes a copy of it (MapReduce's backup tasks): whichever
+design has an answer. Each worker's share of a generation is fixed by its speed
+(designs / workers x its speed over the mean, in `batches_per_worker` requests,
+default 1, as every request costs both sides CPU beyond the kernel; a lone
+worker gets a generation in one request), a worker keeps up to `max_in_flight`
+requests queued, and a worker that runs dry while another's chunk is overdue (in
+flight for several times what it should take) takes a copy of it (MapReduce's
+backup tasks): whichever
 answer comes first counts, so a worker that died or hangs silently does not
 hold the generation up.
 
@@ -258,7 +258,7 @@ class Dispatcher:
             return None
         # A backup copy of an overdue chunk of another worker: one in flight for over
         # BACKUP_AFTER times what its designs (and those queued before it) should take.
-        # A slow worker is left alone (guided chunks balance it); a dead or hung one
+        # A slow worker is left alone (its smaller share balances it); a dead or hung one
         # has its chunks computed elsewhere within a few chunk times.
         for name, job, _ in self._overdue(gen):
             if name != worker.name and not job.verify and not job.backed_up \
