@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import pathlib
-import re
 import sys
 import time
 
@@ -23,16 +22,17 @@ from servobot_sim.cli import cli_error
 from servobot_sim.design_message import design_to_msg
 from servobot_sim.evaluate_designs.client import Dispatcher, NoWorkersError
 from servobot_sim.evaluate_designs.local_workers import LocalWorkers
-from servobot_sim.model.config import check_choice, ConfigError
-from servobot_sim.model.evaluation import COLLISION_RESPONSE, load_scenario
-from servobot_sim.model.fitness import FitnessSettings, RULE_PRIORITY, TRIAL_COMBINE
+from servobot_sim.model.config import ConfigError
+from servobot_sim.model.evaluation import load_scenario
+from servobot_sim.model.fitness import FitnessSettings
 from servobot_sim.ros_util import check_params_files, declare, LATCHED, reject_unknown_parameters
 
 from servobot_ga.evolution import GASettings, GeneticAlgorithm
 from servobot_ga.genome import decode, GenomeLayout
-from servobot_ga.lab.assess import validate_population
 from servobot_ga.run.folder import RunFolder
 from servobot_ga.run.loop import evolve, kernel_rate, RunTotals
+from servobot_ga.run.parameters import checked, PARAMETERS, run_folder_name
+from servobot_ga.run.validation import validate_population
 
 
 class Coordinator(Node):
@@ -67,10 +67,7 @@ class Coordinator(Node):
                               base.light_range_choices,
                               f'the genome encodes {2 ** self.layout.range_bits} choices')
         self.max_fitness = fitness.max_fitness(p['max_steps'])
-        run_name = p['run_name'] or f'{self.scenario.arena.name}_seed{p["seed"]}'
-        if not re.fullmatch(r'[A-Za-z0-9_.-]+', run_name):
-            raise ConfigError('coordinator parameters', 'run_name', run_name,
-                              'may hold only letters, digits, _ . -')
+        run_name = run_folder_name(p, self.scenario.arena.name)
         self.run_name = run_name
         self.folder = RunFolder(pathlib.Path(p['output_dir']).expanduser() / run_name)
         self.folder.create(p['resume'], p)
@@ -98,88 +95,12 @@ class Coordinator(Node):
             seed=p['seed'])
 
     def _declare_parameters(self):
-        d = {}
-
-        def add(name, default, description, lo=None, hi=None):
-            d[name] = declare(self, name, default, description, lo, hi)
-
-        add('environment_file', 'params/environments/central_mountain.yaml',
-            'Environment YAML (params/environments/).')
-        add('extra_environment_files', [''], 'Further environments: every individual is '
-            'scored in each (fitness = the mean), for one evolution over several.')
-        add('gaits_file', 'params/gaits.yaml', 'Gait table YAML.')
-        add('sensor_base_file', 'params/sensor_base.yaml', 'Sensor base geometry YAML.')
-        add('output_dir', 'results', 'Folder that holds one sub-folder per run.')
-        add('run_name', '', "Name of this run's folder; empty: <environment>_seed<seed>.")
-        add('resume', False, 'Continue the run in the run folder from its checkpoint.')
-        add('seed', 1, 'Run seed: initial population, GA choices, jitter and trial seeds.',
-            0, 2**63 - 1)
-        add('population_size', 256, 'Individuals per generation (paper: 256).', 2, 1000000)
-        add('generations', 512, 'Generations to run (paper: 512).', 1, 10000000)
-        add('elitism', 1, 'Best individuals copied unchanged (paper: 1).', 0, 1000000)
-        add('crossover_rate', 1.0, 'Probability that a pair of parents is crossed '
-            '(paper: unstated, always).', 0.0, 1.0)
-        add('rule_mutation_rate', 0.01, 'Bit-flip rate of rule (gait) bits (paper: 1%).',
-            0.0, 1.0)
-        add('mutation_rate_after_success', 0.01, 'Bit-flip rate of other bits when any '
-            'individual of the generation reached the goal (paper: 1%).', 0.0, 1.0)
-        add('mutation_rate_before_success', 0.06, 'Bit-flip rate of other bits when none '
-            'reached the goal (paper: 6%).', 0.0, 1.0)
-        add('trials', 3, 'Trials per individual from random starts (paper: 3).', 1, 1000)
-        add('pair_rules', 0, 'Beyond the paper: rules on pairs of sensors added to the '
-            'controller (0: the paper\'s 13-rule reactive controller).', 0, 64)
-        add('max_steps', 300, 'Steps per trial (paper: 300).', 1, 100000)
-        add('collision_response', 'slide', 'A step that would collide: slide (pushed out of '
-            'the contact, keeping the motion along it and the turn), turn_in_place (only the '
-            'turn) or reject (nothing). Paper: the robot works its way free; see README.')
-        add('sensor_off_weight', 50.0, 'Fitness per sensor off on success (paper: 50).',
-            0.0, 1e9)
-        add('time_weight', 50.0, 'Fitness per unused step on success (paper: 50).', 0.0, 1e9)
-        add('goal_bonus', 0.0, 'Fitness added on success (paper: unstated; 0 gives its '
-            'maxima).', -1e9, 1e9)
-        add('distance_weight', 20.0, 'Fitness per cm closer on failure (paper: 20).', 0.0, 1e9)
-        add('failure_reference_cm', 424.0, 'Distance scoring 0 on failure (paper: 424).',
-            0.0, 1e6)
-        add('trial_combine', 'mean', 'How the trials of an individual combine: mean, min '
-            'or max (paper: unstated).')
-        add('rule_priority', 'lowest_index', 'Rule that wins when several fire: '
-            'lowest_index (tactile first) or highest_index (paper: unstated).')
-        add('local_workers', 2, 'Worker processes this coordinator starts and stops '
-            'itself; 0 uses only workers already on the domain.', 0, 256)
-        add('min_workers', 0, 'Wait for this many workers before the first generation (at '
-            'most no_worker_timeout_s); results do not depend on it.', 0, 100000)
-        add('request_timeout_s', 10.0, 'A request unanswered this long goes to another '
-            'worker (s).', 0.1, 3600.0)
-        add('no_worker_timeout_s', 60.0, 'With no worker for this long, checkpoint and exit '
-            '(s).', 0.1, 86400.0)
-        add('batches_per_worker', 2, 'Guided chunking: each request carries the designs '
-            'left to hand out / (batches_per_worker x workers), times the worker\'s speed '
-            'over the mean, so chunks shrink toward the end of a generation; a lone worker '
-            'gets all that is left.', 1, 1000)
-        add('min_chunk_designs', 8, 'Fewest designs in a request (the last chunks of a '
-            'generation).', 1, 1000000)
-        add('verify_fraction', 0.02, 'Share of each generation\'s designs re-evaluated on a '
-            'second worker; a worker whose answer differs is excluded for the run (0: no '
-            'checks).', 0.0, 1.0)
-        add('worker_group', '', 'Service namespace of the workers to use: only workers '
-            'started with this worker_group (empty: the root namespace) get work; this '
-            "coordinator's local workers are always its own.")
-        add('progress_period_s', 1.0, 'Seconds between progress log lines and rewrites of '
-            'best_design.yaml (also at every checkpoint and the last generation; 0: every '
-            'generation).', 0.0, 3600.0)
-        add('checkpoint_every', 10, 'Generations between checkpoints.', 1, 1000000)
-        add('plot_every', 50, 'Generations between updates of fitness.png.', 1, 1000000)
-        add('validation_top', 10, 'At the end, assess this many of the best final designs '
-            'from fresh starts and write the most reliable as validated_design.yaml; 0: '
-            'skip.', 0, 100000)
-        add('validation_starts', 100, 'Fresh random starts (and obstacle jitters) per '
-            'assessed design.', 1, 100000)
-        for name, choices in (('trial_combine', TRIAL_COMBINE), ('rule_priority', RULE_PRIORITY),
-                              ('collision_response', COLLISION_RESPONSE)):
-            check_choice(d[name], choices, name, 'coordinator parameters')
-        d['extra_environment_files'] = [f for f in d['extra_environment_files'] if f]
+        # The schema and its checks are run/parameters.py's; declare() enforces the ranges.
+        values = checked({entry.name: declare(self, entry.name, entry.default,
+                                              entry.description, entry.lo, entry.hi)
+                          for entry in PARAMETERS})
         reject_unknown_parameters(self)  # before the run folder or any worker exists
-        return d
+        return values
 
     def run(self) -> None:
         """Evolve until the last generation; checkpoint as configured."""

@@ -7,7 +7,7 @@ from servobot_sim.model.evaluation import load_scenario
 
 from servobot_ga.evolution import GASettings, GeneticAlgorithm
 from servobot_ga.genome import GenomeLayout
-from servobot_ga.lab.assess import validate_population
+from servobot_ga.run.validation import validate_population
 
 PARAMS = pathlib.Path(__file__).resolve().parents[3] / 'params'
 

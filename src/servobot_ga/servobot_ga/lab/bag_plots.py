@@ -77,7 +77,7 @@ def write_plots(series: Mapping[str, Any], out: str | pathlib.Path, environment:
     from servobot_sim.model.sensor_base import load_sensor_base
     from servobot_sim.plotting import draw_arena, draw_legend, draw_path, draw_robot
 
-    from servobot_ga.lab.plots import plot_fitness
+    from servobot_ga.run.fitness_plot import plot_fitness
     out = output_dir(out)
     written = []
     if len(series['pose']):

@@ -20,7 +20,7 @@ from servobot_sim.model.config import ConfigError
 from servobot_sim.model.design import DesignBatch, save_design
 import yaml
 
-from servobot_ga.lab.plots import plot_fitness
+from servobot_ga.run.fitness_plot import plot_fitness
 
 CSV_FIELDS = ('generation', 'best', 'mean', 'std', 'min', 'best_pct', 'mean_pct', 'std_pct',
               'min_pct', 'successes', 'best_successes', 'best_sensors', 'best_sensor_names',

@@ -28,10 +28,10 @@ from servobot_sim.model.sensor_base import (KIND_INFRARED, KIND_ULTRAVIOLET, NUM
                                             SENSOR_KINDS, SENSOR_NAMES)
 from servobot_sim.model.trial_trace import PAIR_RULE, trace_trial, TrialTrace
 
-from servobot_ga.lab.assess import assess, fresh_starts
 from servobot_ga.lab.report.intervals import (Interval, mean_interval, paired_difference,
                                               welch_difference)
 from servobot_ga.lab.report.reading import RunRecord, Scenarios
+from servobot_ga.run.validation import assess, fresh_starts
 
 if TYPE_CHECKING:
     from servobot_sim.model.evaluation import Scenario
