@@ -29,7 +29,7 @@ setup(
             'bench_stack = servobot_ga.bench_stack:main',
             'bench_unequal = servobot_ga.bench_stack:unequal_main',
             'assess = servobot_ga.lab.assess:main',
-            'experiment = servobot_ga.lab.experiment:main',
+            'experiment = servobot_ga.lab.experiment_command:main',
             'bag_plots = servobot_ga.lab.bag_plots:main',
         ],
     },

@@ -8,7 +8,7 @@ import yaml
 from servobot_sim.model.arena import load_arena
 from servobot_sim.model.gaits import GAIT_FIELDS, load_gait_table
 
-from servobot_ga.lab import experiment, variations
+from servobot_ga.lab import experiment, protocols, variations
 
 PARAMS = pathlib.Path(__file__).resolve().parents[3] / 'params'
 # The issue's list (issue 13): every value it names that is not a default has a variation.
@@ -63,7 +63,7 @@ def test_derived_gaits_scale_only_what_they_name():
 def test_plan_of_the_sensitivity_protocol(tmp_path):
     planned = experiment.Experiment(args(tmp_path, 'sensitivity'))
     runs = planned.plan()
-    p = experiment.PROTOCOLS['sensitivity']
+    p = protocols.PROTOCOLS['sensitivity']
     assert len(runs) == len(variations.VARIATIONS) * 3 * p.runs == 117
     assert {r.label for r in runs} == {'central_mountain', 'double_ridge', 'random_two'}
     by_name = {(r.variation, r.label, r.seed): r for r in runs}

@@ -1,36 +1,14 @@
 """
-The paper's experiment and its future work, through the real distributed stack.
+An experiment's runs: planned from its protocol, each run as a coordinator process.
 
-    ros2 run servobot_ga experiment --protocol paper     # 7 environments x 5 runs x 256 x 512
-    ros2 run servobot_ga experiment --protocol quick     # a few generations, for a quick look
-    ros2 run servobot_ga experiment --protocol sensitivity   # one open choice at a time
-    ros2 run servobot_ga experiment --protocol family    # the random family and held-out layouts
-
-Every run is a real coordinator process (with its local workers) writing its
-own run folder under --out; a run that finished is kept, one that was
-interrupted resumes from its checkpoint, so the command can be stopped and
-started again at any time. After the runs it analyses the recorded outputs
-and writes the report (results.md and its PNGs) into --report.
-
-Experiments (--experiments, all by default):
-  base        the paper: every environment x runs
-  tall        future work (a): the same with tall obstacles that block light
-  generality  future work (b): every environment's elite in every environment
-  combined    future work (b): one evolution over all seven environments at once
-  pairs       future work (c): the controller with 6 rules on pairs of sensors added
-  sensitivity each variation of variations.py (one open choice changed) x environment x runs
-  family      one run per layout of params/environments/family/
-  held_out    no runs: elites assessed on params/environments/family_held_out/
-
-The paper and quick protocols run the first five, the sensitivity protocols
-(sensitivity, sensitivity_quick) the sensitivity experiment, the family
-protocols (family, family_quick) base, combined, family and held_out.
+A run that finished is kept, one that was interrupted resumes from its
+checkpoint. The experiment command (experiment_command.py) runs the plan and
+then writes the report (report/), which reads the runs through Experiment and
+Run.
 """
 
 from __future__ import annotations
 
-import argparse
-from collections.abc import Sequence
 import dataclasses
 import json
 import os
@@ -45,79 +23,11 @@ from typing import Any, TYPE_CHECKING
 import yaml
 
 from servobot_ga.lab import variations
+from servobot_ga.lab.protocols import EXPERIMENTS, FAMILY_FOLDER, PAIR_RULES, PROTOCOLS, RUN_COUNTS
 from servobot_ga.run.folder import RunFolder
 
 if TYPE_CHECKING:
     from servobot_sim.evaluate_designs.local_workers import LocalWorkers
-
-ENVIRONMENTS = ('central_mountain', 'double_ridge', 'single_left_ridge', 'single_right_ridge',
-                'random_one', 'random_two', 'random_three')
-PAPER_EXPERIMENTS = ('base', 'tall', 'generality', 'combined', 'pairs')
-EXPERIMENTS = PAPER_EXPERIMENTS + ('sensitivity', 'family', 'held_out')
-SENSITIVITY_ENVIRONMENTS = ('central_mountain', 'double_ridge', 'random_two')
-FAMILY_FOLDER = 'family'  # params/environments/<this>/: the layouts evolved on
-HELD_OUT_FOLDER = 'family_held_out'  # layouts evolution never sees
-PAIR_RULES = 6
-
-
-@dataclasses.dataclass(frozen=True)
-class Protocol:
-    """
-    Sizes of one protocol.
-
-    Run k of every experiment has seed 1000 + k. A comparison (tall obstacles
-    or pair rules against the base experiment) uses the seeds both arms have,
-    so both arms have the same number of runs: tall_runs and pairs_runs base
-    runs are compared with as many tall or pair-rule runs.
-    """
-
-    population_size: int
-    generations: int
-    runs: int  # base experiment, per environment (the paper: 5)
-    tall_runs: int  # tall obstacles, per environment
-    pairs_runs: int  # pair-rule controller, per environment
-    combined_runs: int  # one evolution over all seven (7 times the work of a run)
-    trials: int = 3
-    assess_starts: int = 100
-    experiments: tuple = PAPER_EXPERIMENTS  # what the protocol runs by default
-    environments: tuple = ENVIRONMENTS  # hand-drawn environments (the default subset)
-    family_runs: int = 0  # family experiment, per layout
-    report_name: str = 'results'  # <report>/<this>.md, figures in <report>/<this>/
-
-
-PROTOCOLS = {
-    # Tall and pair-rule arms have 3 runs (against the first 3 base runs) and the
-    # combined evolution 2: about 55 minutes on an idle 2-core machine at the
-    # earlier runs' times (base ~0.5 min a run, pairs ~0.9, combined ~3.5); see
-    # the README's Experiments section for what it took here.
-    'paper': Protocol(population_size=256, generations=512, runs=5, tall_runs=3,
-                      pairs_runs=3, combined_runs=2),
-    'quick': Protocol(population_size=24, generations=6, runs=2, tall_runs=2,
-                      pairs_runs=1, combined_runs=1, assess_starts=20),
-    # SIZES_SENSITIVITY: 13 configurations x 3 environments x 3 runs = 117 runs, sized
-    # to fit about 35 minutes of this 2-core machine (README, "Sensitivity").
-    'sensitivity': Protocol(population_size=128, generations=128, runs=3, tall_runs=0,
-                            pairs_runs=0, combined_runs=0, experiments=('sensitivity',),
-                            environments=SENSITIVITY_ENVIRONMENTS, report_name='sensitivity'),
-    'sensitivity_quick': Protocol(population_size=8, generations=2, runs=1, tall_runs=0,
-                                  pairs_runs=0, combined_runs=0, assess_starts=10,
-                                  experiments=('sensitivity',),
-                                  environments=SENSITIVITY_ENVIRONMENTS,
-                                  report_name='sensitivity'),
-    # SIZES_FAMILY: 20 family runs, 7 specialists and one combined evolution (seven
-    # times a run's work), sized to fit about 20 minutes (README, "A family").
-    'family': Protocol(population_size=128, generations=128, runs=1, tall_runs=0, pairs_runs=0,
-                       combined_runs=1, family_runs=1,
-                       experiments=('base', 'combined', 'family', 'held_out'),
-                       report_name='family'),
-    'family_quick': Protocol(population_size=8, generations=2, runs=1, tall_runs=0,
-                             pairs_runs=0, combined_runs=1, family_runs=1, assess_starts=10,
-                             experiments=('base', 'combined', 'family', 'held_out'),
-                             report_name='family'),
-}
-DOCS_PROTOCOLS = ('paper', 'sensitivity', 'family')  # their reports go to docs/ by default
-RUN_COUNTS = {'base': 'runs', 'tall': 'tall_runs', 'pairs': 'pairs_runs',
-              'combined': 'combined_runs', 'family': 'family_runs', 'sensitivity': 'runs'}
 
 
 def coordinator_executable() -> list[str]:
@@ -386,53 +296,3 @@ class Experiment:
         from servobot_sim.evaluate_designs.local_workers import LocalWorkers
         self.root.mkdir(parents=True, exist_ok=True)
         return LocalWorkers(self.args.pool_workers, str(self.root), 'pool', group=self.group)
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__.splitlines()[1],
-        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    parser.add_argument('--protocol', choices=sorted(PROTOCOLS), default='quick')
-    parser.add_argument('--out', default='results/experiment',
-                        help='folder of the run folders (one per protocol)')
-    parser.add_argument('--report', help='folder for results.md and its PNGs '
-                        '(default: docs for the paper protocol, else <out>/<protocol>/report)')
-    parser.add_argument('--params', default='params')
-    parser.add_argument('--environments', help='comma-separated subset of the seven '
-                        '(default: the protocol\'s)')
-    parser.add_argument('--experiments', help=f'comma-separated subset of {EXPERIMENTS} '
-                        '(default: the protocol\'s)')
-    parser.add_argument('--variations', help='sensitivity: comma-separated subset of '
-                        f'{", ".join(variations.BY_NAME)} (the defaults always run)')
-    parser.add_argument('--runs', type=int, help='base runs per environment (protocol '
-                        'default); the other arms get at most as many')
-    parser.add_argument('--family-layouts', type=int, default=None,
-                        help='family: evolve on only the first N layouts (default: all)')
-    parser.add_argument('--parallel', type=int, default=1,
-                        help='coordinators running at once over one shared pool of workers '
-                        '(default 1: one run at a time, each with its own local workers)')
-    parser.add_argument('--pool-workers', type=int, default=os.cpu_count() or 1,
-                        help='workers the experiment starts for the shared pool (with '
-                        '--parallel > 1 or --worker-group; default: one per core)')
-    parser.add_argument('--worker-group', default='',
-                        help='worker_group of the shared pool, for workers started elsewhere '
-                        '(default: experiment_<pid>, private to this command)')
-    parser.add_argument('--report-only', action='store_true',
-                        help='only regenerate the report from the recorded outputs')
-    args = parser.parse_args(argv)
-    os.environ.setdefault('PYTHONUNBUFFERED', '1')
-    experiment = Experiment(args)
-    runs = experiment.plan() if args.report_only else experiment.run_all()
-    missing = [r for r in runs if not r.finished()]
-    if missing:
-        raise SystemExit(f'error: {len(missing)} runs have no results yet, e.g. '
-                         f'{missing[0].folder}; run without --report-only')
-    from servobot_ga.lab.report import write_report
-    report = pathlib.Path(args.report) if args.report else (
-        pathlib.Path('docs') if args.protocol in DOCS_PROTOCOLS else experiment.root / 'report')
-    path = write_report(experiment, runs, report)
-    print(f'report: {path}')
-
-
-if __name__ == '__main__':
-    main()

@@ -12,8 +12,9 @@ from __future__ import annotations
 import pathlib
 from typing import Dict, List, Sequence
 
-from servobot_ga.lab.experiment import Experiment, PROTOCOLS, Run, RUN_COUNTS
+from servobot_ga.lab.experiment import Experiment, Run
 from servobot_ga.lab.plots import plot_fitness_runs
+from servobot_ga.lab.protocols import PROTOCOLS, RUN_COUNTS
 from servobot_ga.lab.report.analysis import (ASSESS_SEED, by_label, generality_matrix, measure_run,
                                              RunMeasures)
 from servobot_ga.lab.report.claims import paper_claims

@@ -2,11 +2,12 @@
 
 import dataclasses
 import math
-from typing import Any, Dict, List, Optional
+from typing import Dict, List, Optional
 
 import numpy as np
 from servobot_sim.model.sensor_base import SENSOR_NAMES
 
+from servobot_ga.lab.protocols import Protocol
 from servobot_ga.lab.report.analysis import (ASSESS_SEED, compare, common_seeds, GENERALITY_SEED,
                                              improvement_over_gen0, interval, knockout_effect,
                                              rule_name, RunMeasures)
@@ -24,7 +25,7 @@ class ReportData:
 
     command: str  # the arguments of the experiment command that made it
     protocol_name: str
-    protocol: Any  # experiment.Protocol (its sizes), not imported: no cycle
+    protocol: Protocol  # its sizes
     run_counts_per_arm: Dict[str, int]  # experiment -> runs per environment (combined: in all)
     protocol_counts: Dict[str, int]  # the same as the named protocol defines them
     environments: List[str]

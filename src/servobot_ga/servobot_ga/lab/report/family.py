@@ -53,7 +53,7 @@ def _held_out_mean(values: np.ndarray) -> Interval:
 
 def measure_family(experiment: Experiment, runs: Sequence[Run], starts: int) -> FamilyResult:
     """Measure the family protocol's runs and assess its elites on the held-out layouts."""
-    from servobot_ga.lab.experiment import HELD_OUT_FOLDER
+    from servobot_ga.lab.protocols import HELD_OUT_FOLDER
     scenarios = Scenarios(experiment.params_dir)
     records: Dict[str, List[RunRecord]] = {}
     for run in runs:
