@@ -63,7 +63,7 @@ class Run:
 
 
 class Experiment:
-    """Plan the runs, run what is missing, then analyse and report."""
+    """Plan the runs and run what is missing (the command then writes the report)."""
 
     def __init__(self, args):
         self.args = args
