@@ -83,12 +83,12 @@ PARAMETERS = (
               'worker (s).', 0.1, 3600.0),
     Parameter('no_worker_timeout_s', 60.0, 'With no worker for this long, checkpoint and '
               'exit (s).', 0.1, 86400.0),
-    Parameter('batches_per_worker', 2, 'Guided chunking: each request carries the designs '
-              'left to hand out / (batches_per_worker x workers), times the worker\'s speed '
-              'over the mean, so chunks shrink toward the end of a generation; a lone worker '
-              'gets all that is left.', 1, 1000),
-    Parameter('min_chunk_designs', 8, 'Fewest designs in a request (the last chunks of a '
-              'generation).', 1, 1000000),
+    Parameter('batches_per_worker', 1, 'Requests per worker and generation: a worker\'s '
+              'share (designs / workers x its speed over the mean) is cut into this many; '
+              'every request costs both sides CPU beyond the kernel, so 1 unless a lab\'s '
+              'workers need finer balancing; a lone worker gets a generation in one.', 1, 1000),
+    Parameter('min_chunk_designs', 8, 'Fewest designs in a request (many workers, small '
+              'generations).', 1, 1000000),
     Parameter('verify_fraction', 0.02, 'Share of each generation\'s designs re-evaluated on '
               'a second worker; a worker whose answer differs is excluded for the run (0: no '
               'checks).', 0.0, 1.0),
