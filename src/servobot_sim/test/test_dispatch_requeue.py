@@ -197,3 +197,48 @@ def test_every_design_of_every_problem_gets_its_own_answer_with_a_silent_worker(
         assert success.shape == (len(p[0]), TRIALS) and success.all()
         assert steps == 7 * len(p[0])  # each design's answer counted once
     assert d.helpers == {'a', 'c'}
+
+
+def honest_referee(designs, seeds, scenario):
+    """The coordinator's kernel, as the Service above answers: fitness = first seed."""
+    return seeds[:, 0].astype(np.float64), np.ones(seeds.shape, dtype=bool), 0
+
+
+def checking_dispatcher(*names):
+    d = Dispatcher(Node(), None, request_timeout_s=TIMEOUT_S, verify_fraction=1.0,
+                   referee=honest_referee)
+    for name in names:
+        d.workers[name] = _Worker(name, Service())
+    return d
+
+
+def test_a_check_is_planned_when_its_chunk_is_cut_and_goes_out_in_the_same_round(clock):
+    d = checking_dispatcher('a', 'b')
+    gen = _Generation([problem(16)])
+    a, b = d.workers['a'], d.workers['b']
+    share_a = d._next_job(gen, a, [a, b])
+    assert [(j.indices.tolist(), j.avoid) for j in gen.verify] == [(share_a.indices.tolist(), 'a')]
+    share_b = d._next_job(gen, b, [a, b])  # b's own share comes before a's check
+    assert not share_b.verify and share_b.indices.tolist() == list(range(8, 16))
+    check_of_a = d._next_job(gen, b, [a, b])  # ...and then, before any answer, the check
+    assert check_of_a.verify and check_of_a.indices.tolist() == share_a.indices.tolist()
+    check_of_b = d._next_job(gen, a, [a, b])
+    assert check_of_b.verify and check_of_b.avoid == 'b' and not gen.verify
+
+
+def test_a_check_answered_before_the_answer_it_checks_still_catches_a_liar(clock):
+    d = checking_dispatcher('a', 'b')
+    gen = _Generation([problem(16)])
+    a, b = d.workers['a'], d.workers['b']
+    d._send(gen, a, d._next_job(gen, a, [a, b]))  # a's share, all of it checked by b
+    d._send(gen, b, d._next_job(gen, b, [a, b]))
+    d._send(gen, b, d._next_job(gen, b, [a, b]))  # the check of a's share
+    d._collect(gen, b.client.answer(1))  # b answers the check first: nothing to compare yet
+    assert len(gen.early_checks) == 1 and not d.banned
+    request, future = a.client.pending.pop(0)
+    lie = EvaluateDesigns.Response(success=True, fitness=[-1.0] * 8, trial_success=[1] * 24,
+                                   robot_steps=1, compute_time_s=0.001)
+    future.set_result(lie)
+    d._collect(gen, future)  # a's answer lands: the early check settles it, a is caught
+    assert d.banned == {'a'} and not gen.early_checks
+    assert [job.indices.tolist() for job in gen.retry] == [list(range(8))]  # a's redone

@@ -98,6 +98,8 @@ class _Generation:
         self.cursor = [0, 0]  # problem, next design not yet handed out
         self.retry = collections.deque()
         self.verify = collections.deque()
+        # Checks answered before the answer they check: (job, worker, fitness, success).
+        self.early_checks: list[tuple] = []
         self.notes = []
 
     def left_to_cut(self) -> int:
@@ -247,13 +249,17 @@ class Dispatcher:
         return results
 
     def _next_job(self, gen, worker, ready):
-        for queue in (gen.retry, gen.verify):
-            for k, job in enumerate(queue):
-                if job.avoid != worker.name:
-                    del queue[k]
-                    return job
-        if gen.left_to_cut():
-            return self._cut(gen, worker, ready)
+        # A worker's own share goes before checks of others', so that the first round
+        # gives every worker its share and then, queued behind it, a check.
+        job = self._take(gen.retry, worker)
+        if job is None and gen.left_to_cut():
+            job = self._cut(gen, worker, ready)
+        if job is not None:
+            self._plan_check(gen, job, worker.name)
+            return job
+        job = self._take(gen.verify, worker)
+        if job is not None:
+            return job
         if worker.in_flight:
             return None
         # A backup copy of an overdue chunk of another worker: one in flight for over
@@ -266,6 +272,32 @@ class Dispatcher:
                 job.backed_up = True
                 return _Job(job.problem, job.indices, avoid=name)
         return None
+
+    @staticmethod
+    def _take(queue, worker):
+        """Remove and return the first job of queue that worker may take (None: none)."""
+        for k, job in enumerate(queue):
+            if job.avoid != worker.name:
+                del queue[k]
+                return job
+        return None
+
+    def _plan_check(self, gen, job, name):
+        """Queue a check of a random share (verify_fraction) of a chunk just cut for name."""
+        if self.verify_fraction <= 0:
+            return
+        sample = job.indices[self.rng.random(len(job.indices)) < self.verify_fraction]
+        if not len(sample):
+            return
+        if len([w for w in self.workers if w not in self.banned]) < 2:
+            if not self._warned_single:
+                self.node.get_logger().warning('verify_fraction: one worker only, nothing '
+                                               'to check its answers against')
+                self._warned_single = True
+            return
+        # Drawn when the chunk is cut, not when it is answered: the check goes out in the
+        # same round as the chunk, so it adds no round trip to the generation.
+        gen.verify.append(_Job(job.problem, sample, verify=True, avoid=name))
 
     def _overdue(self, gen):
         """
@@ -355,7 +387,9 @@ class Dispatcher:
             if worker is not None:
                 self._time_worker(worker, sent, n)
             self.helpers.add(name)
-            if job.verify or gen.answered(job):
+            if job.verify and not gen.answered(job):
+                gen.early_checks.append((job, name, fitness, success))  # settled at _accept
+            elif job.verify or gen.answered(job):
                 self._check(gen, job, name, fitness, success)
             else:
                 self._accept(gen, job, name, fitness, success, response.robot_steps)
@@ -383,18 +417,12 @@ class Dispatcher:
         gen.success[p][i] = success
         gen.owner[p][i] = name
         gen.accepted[name].append((job, int(robot_steps)))
-        if self.verify_fraction <= 0:
-            return
-        sample = i[self.rng.random(len(i)) < self.verify_fraction]
-        if not len(sample):
-            return
-        if len([w for w in self.workers if w not in self.banned]) < 2:
-            if not self._warned_single:
-                self.node.get_logger().warning('verify_fraction: one worker only, nothing '
-                                               'to check its answers against')
-                self._warned_single = True
-            return
-        gen.verify.append(_Job(p, sample, verify=True, avoid=name))
+        early, gen.early_checks = gen.early_checks, []
+        for check in early:
+            if gen.answered(check[0]):
+                self._check(gen, *check)
+            else:
+                gen.early_checks.append(check)
 
     def _check(self, gen, job, name, fitness, success):
         """Compare a second answer with the accepted one; settle a difference."""
@@ -439,6 +467,7 @@ class Dispatcher:
                 del self._in_flight[key]
                 self._requeue(gen, job)
         gen.verify = collections.deque(j for j in gen.verify if j.avoid != name)
+        gen.early_checks = [c for c in gen.early_checks if c[1] != name]
         note = f'{why}: excluded for the run, its {len(redo)} answers of this generation redone'
         gen.notes.append(note)
         self.node.get_logger().error(note)
