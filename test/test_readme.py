@@ -99,7 +99,7 @@ BLOCKS = {
     'install/servobot_sim/lib/servobot_sim/bench_sim          '
     '# ros2 run servobot_sim bench_sim': [
         # each at a tiny size (BENCH_SIZES), its last line's format; D and E = a shipped
-        # design and environment; bench_lab.sh's refusal where the kernel lacks netem
+        # design and environment; bench_lab.sh's refusal where it has neither netem nor a TAP
         'test/test_readme_commands.py::test_the_benchmarks_print_their_figure_on_the_last_line',
     ],
     '# 1. what to build: which sensors to fit, headings, cones, light cutoffs': [

@@ -169,7 +169,8 @@ BENCH_LAST_LINES = {
     'bench_dispatch': r'in_process_s=\S+ distributed_s=\S+ overhead_pct=\S+',
     'bench_stack': r'stack_efficiency=\d+\.\d{3}',
     'bench_unequal': r'unequal_efficiency=\d+\.\d{3}',
-    'bench_lab.sh': r'plain_s=\S+ delayed_s=\S+ netem_overhead_pct=\S+',
+    'bench_lab.sh':
+        r'plain_s=\S+ delayed_s=\S+ netem_overhead_pct=\S+ method=(netem|userspace_hub)',
 }
 
 
@@ -189,7 +190,7 @@ def test_the_benchmarks_print_their_figure_on_the_last_line(procs, tmp_path):
         process.wait(timeout=300)
         output = log_text(process)
         if name == 'bench_lab.sh' and 'no netem qdisc' in output:
-            # this machine's kernel has no sch_netem (README): its one-line refusal
+            # a kernel without sch_netem and without /dev/net/tun: its one-line refusal
             assert process.returncode == 2 and 'Traceback' not in output, output
             continue
         assert process.returncode == 0, output
