@@ -1,15 +1,17 @@
 """
 Benchmark: the coordinator's dispatch overhead against the same work in one process.
 
-    ros2 run servobot_ga bench_dispatch [--generations 512] [--workers 1]
+    ros2 run servobot_ga bench_dispatch [--generations 512] [--workers 1] [--repeats 3]
 
-Runs the paper-sized GA (256 individuals x 3 trials, Central Mountain) twice
-from the same seed, through the coordinator's run loop: in this process with
+Runs the paper-sized GA (256 individuals x 3 trials, Central Mountain) from the
+same seed through the coordinator's run loop, in pairs: in this process with
 the kernel, then through the coordinator's Dispatcher over `--workers` local
-worker processes on the ROS domain. With one worker the difference is the
-dispatch overhead itself (request building, serialisation, DDS, spinning);
-the two runs must give identical statistics. The last line is
-`in_process_s=<n> distributed_s=<n> overhead_pct=<n>`.
+worker processes on the ROS domain (started once). With one worker the
+difference is the dispatch overhead itself (request building, serialisation,
+DDS, spinning); every run must give identical statistics. The machine's speed
+drifts between runs (here by up to 1.8x over minutes), so each pair is timed
+back to back and the figure is the median pair's. The last line is
+`in_process_s=<n> distributed_s=<n> overhead_pct=<n>`, of the median pair.
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ def arguments(description: str, argv: list[str] | None,
     parser.add_argument('--population', type=int, default=256)
     parser.add_argument('--workers', type=int, default=workers)
     parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--repeats', type=int, default=3,
+                        help='pairs of runs; the figure is the median pair\'s')
     parser.add_argument('--batches-per-worker', type=int, default=1)
     parser.add_argument('--min-chunk-designs', type=int, default=8)
     parser.add_argument('--slowdown', type=float, default=2.0,
@@ -71,38 +75,59 @@ def in_process_run(args: argparse.Namespace) -> tuple[float, list[dict], RunTota
     return seconds, logbook, totals, evaluator.compute_time_s
 
 
-def distributed_run(args: argparse.Namespace, argv: list[str] | None,
-                    slowdowns: Sequence[float] = ()) -> tuple[float, list[dict], RunTotals, int]:
+class DistributedRuns:
     """
-    Run over args.workers local workers; return (seconds, logbook, totals, workers used).
+    Local workers and a Dispatcher over them, for timed runs of the benchmark's GA.
+
+        with DistributedRuns(args, argv) as runs:
+            seconds, logbook, totals = runs.run()
 
     slowdowns: the `slowdown` parameter of the first workers (benchmarks of unequal workers).
     """
-    rclpy.init(args=argv)
-    node = rclpy.create_node(f'bench_dispatch_{os.getpid()}')
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    log_dir = tempfile.mkdtemp(prefix='bench_dispatch_')
-    workers = LocalWorkers(args.workers, log_dir, f'bench{os.getpid()}', slowdowns=slowdowns)
-    try:
-        dispatcher = Dispatcher(node, executor, batches_per_worker=args.batches_per_worker,
-                                min_chunk_designs=args.min_chunk_designs,
-                                worker_group=workers.group,
-                                dead_services=workers.dead_services)
-        dispatcher.wait_for_workers(args.workers, 60)
-        pids = [os.getpid()] + [p.pid for p in workers.processes]
-        cpu = [cpu_seconds(pid) for pid in pids]
-        seconds, logbook, totals = timed_run(args, dispatcher)
-        args.requests = dispatcher.requests
-        cpu = [cpu_seconds(pid) - before for pid, before in zip(pids, cpu)]
-        print(f'CPU time per generation: coordinator {cpu[0] / args.generations * 1e3:.1f} '
-              f'ms, workers {sum(cpu[1:]) / args.generations * 1e3:.1f} ms; kernel '
-              f'{dispatcher.compute_time_s / args.generations * 1e3:.1f} ms')
-        return seconds, logbook, totals, len(dispatcher.helpers)
-    finally:
-        workers.close()
-        node.destroy_node()
+
+    def __init__(self, args: argparse.Namespace, argv: list[str] | None,
+                 slowdowns: Sequence[float] = ()):
+        self.args, self.argv, self.slowdowns = args, argv, slowdowns
+
+    def __enter__(self) -> DistributedRuns:
+        rclpy.init(args=self.argv)
+        self.node = rclpy.create_node(f'bench_dispatch_{os.getpid()}')
+        executor = SingleThreadedExecutor()
+        executor.add_node(self.node)
+        log_dir = tempfile.mkdtemp(prefix='bench_dispatch_')
+        self.workers = LocalWorkers(self.args.workers, log_dir, f'bench{os.getpid()}',
+                                    slowdowns=self.slowdowns)
+        self.dispatcher = Dispatcher(self.node, executor,
+                                     batches_per_worker=self.args.batches_per_worker,
+                                     min_chunk_designs=self.args.min_chunk_designs,
+                                     worker_group=self.workers.group,
+                                     dead_services=self.workers.dead_services)
+        self.dispatcher.wait_for_workers(self.args.workers, 60)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.workers.close()
+        self.node.destroy_node()
         rclpy.try_shutdown()
+
+    def run(self) -> tuple[float, list[dict], RunTotals]:
+        """Time one run over the workers; print the CPU each side spent per generation."""
+        d, g = self.dispatcher, self.args.generations
+        pids = [os.getpid()] + [p.pid for p in self.workers.processes]
+        cpu = [cpu_seconds(pid) for pid in pids]
+        requests, compute_s = d.requests, d.compute_time_s
+        seconds, logbook, totals = timed_run(self.args, d)
+        cpu = [cpu_seconds(pid) - before for pid, before in zip(pids, cpu)]
+        self.requests = d.requests - requests
+        print(f'CPU time per generation: coordinator {cpu[0] / g * 1e3:.1f} ms, workers '
+              f'{sum(cpu[1:]) / g * 1e3:.1f} ms; kernel '
+              f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms')
+        return seconds, logbook, totals
+
+
+def median_pair(pairs: Sequence[tuple]) -> tuple:
+    """Return the pair (of tuples whose first entry is the figure) with the median figure."""
+    return sorted(pairs, key=lambda pair: pair[0])[(len(pairs) - 1) // 2]
 
 
 def cpu_seconds(pid: int) -> float:
@@ -119,16 +144,22 @@ def same_statistics(a: Sequence[dict], b: Sequence[dict]) -> bool:
 
 def main(argv: list[str] | None = None) -> None:
     args = arguments(__doc__.splitlines()[1], argv)
-    in_process_s, local_log, _, _ = in_process_run(args)
-    print(f'in process: {args.generations} generations in {in_process_s:.2f} s')
-    distributed_s, remote_log, _, _ = distributed_run(args, argv)
-    same = same_statistics(local_log, remote_log)
-    print(f'distributed over {args.workers} worker(s): {distributed_s:.2f} s; '
-          f'statistics identical to the in-process run: {same}')
-    overhead = 100.0 * (distributed_s - in_process_s) / in_process_s
-    print(f'{args.requests / args.generations:.1f} requests per generation: '
-          f'{(distributed_s - in_process_s) / args.requests * 1e3:.2f} ms of overhead per '
-          'request')
+    pairs = []
+    same = True
+    with DistributedRuns(args, argv) as runs:
+        for repeat in range(args.repeats):
+            in_process_s, local_log, _, _ = in_process_run(args)
+            distributed_s, remote_log, _ = runs.run()
+            same = same and same_statistics(local_log, remote_log)
+            overhead = 100.0 * (distributed_s - in_process_s) / in_process_s
+            per_request = (distributed_s - in_process_s) / runs.requests * 1e3
+            print(f'pair {repeat + 1}: {args.generations} generations in {in_process_s:.2f} s '
+                  f'in process, {distributed_s:.2f} s over {args.workers} worker(s): '
+                  f'{overhead:.1f} %, {runs.requests / args.generations:.1f} requests per '
+                  f'generation, {per_request:.2f} ms of overhead per request', flush=True)
+            pairs.append((overhead, in_process_s, distributed_s))
+    overhead, in_process_s, distributed_s = median_pair(pairs)
+    print(f'statistics identical to the in-process run in every pair: {same}')
     print(f'in_process_s={in_process_s:.2f} distributed_s={distributed_s:.2f} '
           f'overhead_pct={overhead:.1f}')
     sys.exit(0 if same else 1)

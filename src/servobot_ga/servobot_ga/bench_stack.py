@@ -1,8 +1,8 @@
 """
 Benchmark: how much of the kernel's speed the whole distributed stack keeps.
 
-    ros2 run servobot_ga bench_stack [--generations 512] [--workers <cores>]
-    ros2 run servobot_ga bench_unequal [--generations 512] [--slowdown 2]
+    ros2 run servobot_ga bench_stack [--generations 512] [--workers <cores>] [--repeats 3]
+    ros2 run servobot_ga bench_unequal [--generations 512] [--slowdown 2] [--repeats 3]
 
 bench_stack runs the paper-sized GA (256 x 3 trials x 300 steps, Central
 Mountain, seed 1) over `--workers` local workers (default: one per core),
@@ -15,7 +15,9 @@ bench_unequal does the same with two workers of which one idles after each
 request as long as it computed (`slowdown` 2: a machine at half speed). The
 capacity of the pair is the kernel's single-core figure x (1 + 1/slowdown);
 the last line is `unequal_efficiency=<ratio>`, generation throughput over that
-capacity. Both runs must give the in-process run's statistics.
+capacity. Both runs must give the in-process run's statistics. Each repeat times
+a distributed run and its in-process replay back to back (the machine's speed
+drifts between runs); the figure is the median repeat's.
 """
 
 from __future__ import annotations
@@ -23,29 +25,36 @@ from __future__ import annotations
 import os
 import sys
 
-from servobot_ga.bench_dispatch import arguments, distributed_run, in_process_run, \
-    same_statistics
+from servobot_ga.bench_dispatch import (arguments, DistributedRuns, in_process_run,
+                                        median_pair, same_statistics)
 
 
 def _measure(args, argv, slowdowns=()):
-    seconds, remote_log, totals, helpers = distributed_run(args, argv, slowdowns)
-    print(f'distributed over {args.workers} workers ({helpers} answered): '
-          f'{args.generations} generations in {seconds:.2f} s, {totals.robot_steps} '
-          f'robot-steps in {totals.generation_time_s:.2f} s of generation time = '
-          f'{totals.steps_per_s() / 1e6:.3f} M/s')
-    _, local_log, local_totals, kernel_s = in_process_run(args)
-    single = local_totals.robot_steps / kernel_s
-    print(f'kernel alone on one core, same run in this process: {single / 1e6:.3f} M '
-          'robot-steps/s')
-    same = same_statistics(local_log, remote_log)
-    print(f'statistics identical to the in-process run: {same}')
-    return totals.steps_per_s(), single, same
+    """Return [(distributed robot-steps/s, single-core kernel robot-steps/s)] and sameness."""
+    rates = []
+    same = True
+    with DistributedRuns(args, argv, slowdowns) as runs:
+        for repeat in range(args.repeats):
+            seconds, remote_log, totals = runs.run()
+            _, local_log, local_totals, kernel_s = in_process_run(args)
+            single = local_totals.robot_steps / kernel_s
+            same = same and same_statistics(local_log, remote_log)
+            print(f'repeat {repeat + 1}: over {args.workers} workers '
+                  f'({len(runs.dispatcher.helpers)} answered) {args.generations} generations '
+                  f'in {seconds:.2f} s, {totals.robot_steps} robot-steps in '
+                  f'{totals.generation_time_s:.2f} s of generation time = '
+                  f'{totals.steps_per_s() / 1e6:.3f} M/s; the kernel alone on one core, '
+                  f'same run in this process: {single / 1e6:.3f} M/s', flush=True)
+            rates.append((totals.steps_per_s(), single))
+    print(f'statistics identical to the in-process run in every repeat: {same}')
+    return rates, same
 
 
 def main(argv: list[str] | None = None) -> None:
     args = arguments(__doc__.splitlines()[1], argv, workers=os.cpu_count() or 1)
-    rate, single, same = _measure(args, argv)
-    print(f'stack_efficiency={rate / (args.workers * single):.3f}')
+    rates, same = _measure(args, argv)
+    efficiency = median_pair([(rate / (args.workers * single),) for rate, single in rates])[0]
+    print(f'stack_efficiency={efficiency:.3f}')
     sys.exit(0 if same else 1)
 
 
@@ -53,10 +62,13 @@ def unequal_main(argv: list[str] | None = None) -> None:
     args = arguments(__doc__.splitlines()[1], argv, workers=2)
     args.workers = 2
     slowdown = args.slowdown
-    rate, single, same = _measure(args, argv, slowdowns=(slowdown,))
-    capacity = single * (1.0 + 1.0 / slowdown)
-    print(f'capacity of the two workers: {capacity / 1e6:.3f} M robot-steps/s')
-    print(f'unequal_efficiency={rate / capacity:.3f}')
+    rates, same = _measure(args, argv, slowdowns=(slowdown,))
+    capacity = [single * (1.0 + 1.0 / slowdown) for _, single in rates]
+    efficiency, median_capacity = median_pair(
+        [(rate / c, c) for (rate, _), c in zip(rates, capacity)])
+    print(f'capacity of the two workers (median repeat): {median_capacity / 1e6:.3f} M '
+          'robot-steps/s')
+    print(f'unequal_efficiency={efficiency:.3f}')
     sys.exit(0 if same else 1)
 
 
