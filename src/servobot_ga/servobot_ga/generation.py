@@ -37,16 +37,37 @@ def environment_seed(run_seed: int, environment_index: int) -> int:
     return (run_seed ^ (GAMMA * environment_index)) & ((1 << 63) - 1)
 
 
-def generation_problem(ga: GeneticAlgorithm, scenario: Scenario,
-                       run_seed: int) -> GenerationProblem:
-    """Build the current generation's problem; depends only on the run seed and the GA state."""
-    arena = scenario.arena.jittered(generation_rng(run_seed, ga.generation))
+@dataclasses.dataclass(frozen=True)
+class FixedParts:
+    """What a generation's problem holds that no fitness decides: its arena and seeds."""
+
+    generation: int
+    scenario: Scenario  # with the generation's jittered arena
+    seeds: np.ndarray
+
+
+def fixed_parts(scenario: Scenario, run_seed: int, generation: int,
+                population_size: int) -> FixedParts:
+    """Return a generation's jittered arena and trial seeds: a function of the run seed alone."""
+    arena = scenario.arena.jittered(generation_rng(run_seed, generation))
+    return FixedParts(generation, dataclasses.replace(scenario, arena=arena),
+                      trial_seeds(run_seed, generation, np.arange(population_size),
+                                  scenario.trials))
+
+
+def generation_problem(ga: GeneticAlgorithm, scenario: Scenario, run_seed: int,
+                       fixed: FixedParts | None = None) -> GenerationProblem:
+    """
+    Build the current generation's problem; depends only on the run seed and the GA state.
+
+    fixed: fixed_parts of this generation, made ahead (while the workers computed the
+    last one); made here when None or of another generation.
+    """
     genomes = ga.ask()
-    return GenerationProblem(
-        generation=ga.generation,
-        designs=decode(genomes, ga.layout),
-        seeds=trial_seeds(run_seed, ga.generation, np.arange(len(genomes)), scenario.trials),
-        scenario=dataclasses.replace(scenario, arena=arena))
+    if fixed is None or fixed.generation != ga.generation or len(fixed.seeds) != len(genomes):
+        fixed = fixed_parts(scenario, run_seed, ga.generation, len(genomes))
+    return GenerationProblem(generation=ga.generation, designs=decode(genomes, ga.layout),
+                             seeds=fixed.seeds, scenario=fixed.scenario)
 
 
 def evaluate_in_process(designs: DesignBatch, seeds: np.ndarray,
@@ -58,12 +79,30 @@ def evaluate_in_process(designs: DesignBatch, seeds: np.ndarray,
 
 
 def generation_problems(ga: GeneticAlgorithm, scenarios: Scenario | Sequence[Scenario],
-                        run_seed: int) -> list[GenerationProblem]:
-    """Return the current generation's problem in each environment (a Scenario or a list)."""
-    listed = cast('list[Scenario]', list(scenarios) if isinstance(scenarios, (list, tuple))
-                  else [scenarios])
-    return [generation_problem(ga, scenario, environment_seed(run_seed, index))
+                        run_seed: int,
+                        fixed: Sequence[FixedParts] | None = None) -> list[GenerationProblem]:
+    """
+    Return the current generation's problem in each environment (a Scenario or a list).
+
+    fixed: upcoming_fixed_parts made ahead for this generation, or None.
+    """
+    listed = _listed(scenarios)
+    return [generation_problem(ga, scenario, environment_seed(run_seed, index),
+                               fixed[index] if fixed else None)
             for index, scenario in enumerate(listed)]
+
+
+def upcoming_fixed_parts(ga: GeneticAlgorithm, scenarios: Scenario | Sequence[Scenario],
+                         run_seed: int) -> list[FixedParts]:
+    """Return the fixed parts of the generation after the current one, in each environment."""
+    return [fixed_parts(scenario, environment_seed(run_seed, index), ga.generation + 1,
+                        ga.settings.population_size)
+            for index, scenario in enumerate(_listed(scenarios))]
+
+
+def _listed(scenarios: Scenario | Sequence[Scenario]) -> list[Scenario]:
+    return cast('list[Scenario]', list(scenarios) if isinstance(scenarios, (list, tuple))
+                else [scenarios])
 
 
 def tell_generation(ga: GeneticAlgorithm, results: Sequence[Result], started: float,

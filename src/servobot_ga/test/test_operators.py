@@ -259,3 +259,27 @@ def test_roulette_pick_is_numpys_weighted_choice_given_the_same_uniforms():
     expected = np.random.default_rng(4).choice(40, size=500, p=weights / weights.sum())
     picked = roulette_pick(fitness, np.random.default_rng(4).random(500))
     np.testing.assert_array_equal(picked, expected)
+
+
+def test_a_generations_arena_and_seeds_made_ahead_equal_those_made_in_time():
+    import pathlib
+    from servobot_sim.model.evaluation import load_scenario
+    from servobot_ga.generation import generation_problems, upcoming_fixed_parts
+    params = pathlib.Path(__file__).resolve().parents[3] / 'params'
+    scenarios = [load_scenario(params / 'environments' / name, params / 'gaits.yaml',
+                               params / 'sensor_base.yaml')
+                 for name in ('central_mountain.yaml', 'random_three.yaml')]
+    ga = GeneticAlgorithm(GASettings(population_size=12, generations=5), seed=4)
+    ga.tell(np.arange(12.0), np.zeros(12))
+    ahead = upcoming_fixed_parts(ga, scenarios, 9)  # made during generation 1, for 2
+    stale = generation_problems(ga, scenarios, 9, ahead)  # of another generation: not used
+    assert [p.seeds.tolist() for p in stale] == \
+        [p.seeds.tolist() for p in generation_problems(ga, scenarios, 9)]
+    ga.tell(np.arange(12.0), np.zeros(12))
+    made_ahead = generation_problems(ga, scenarios, 9, ahead)
+    in_time = generation_problems(ga, scenarios, 9)
+    for a, b in zip(made_ahead, in_time):
+        np.testing.assert_array_equal(a.seeds, b.seeds)
+        np.testing.assert_array_equal(a.scenario.arena.obstacles, b.scenario.arena.obstacles)
+        assert a.scenario.arena.name == b.scenario.arena.name
+    assert not np.array_equal(made_ahead[0].seeds, made_ahead[1].seeds)  # per environment

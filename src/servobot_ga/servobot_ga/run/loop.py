@@ -5,9 +5,10 @@ The generation loop, shared by the coordinator and the benchmarks.
 
 Each generation's problems go to `evaluator.evaluate_all` (a Dispatcher, or
 InProcess here); the previous generation's output work (after_generation:
-statistics, files, messages) and the next breeding's random draws
-(`GeneticAlgorithm.prepare_breeding`) run while the workers compute, so they
-are off the generational barrier. Nothing here imports rclpy.
+statistics, files, messages), the next breeding's random draws
+(`GeneticAlgorithm.prepare_breeding`) and the next generation's jittered arena
+and trial seeds run while the workers compute, so they are off the
+generational barrier. Nothing here imports rclpy.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ import dataclasses
 import time
 from typing import Protocol, TYPE_CHECKING
 
-from servobot_ga.generation import (generation_problems, GenerationProblem, Result,
-                                    tell_generation)
+from servobot_ga.generation import (FixedParts, generation_problems, GenerationProblem,
+                                    Result, tell_generation, upcoming_fixed_parts)
 
 if TYPE_CHECKING:
     from servobot_sim.evaluate_designs.codec import Problem
@@ -105,14 +106,17 @@ def evolve(ga: GeneticAlgorithm, scenarios: Scenario | Sequence[Scenario], run_s
     """
     totals = RunTotals()
     previous = None
+    upcoming: list[FixedParts] = []
     while not ga.done:
         started = time.monotonic()
-        problems = generation_problems(ga, scenarios, run_seed)
+        problems = generation_problems(ga, scenarios, run_seed, upcoming)
         task = _Once(after_generation, previous)
 
         def meanwhile():
+            nonlocal upcoming
             task()  # first: it may checkpoint the GA, whose state the next call leaves alone
             ga.prepare_breeding()
+            upcoming = upcoming_fixed_parts(ga, scenarios, run_seed)
 
         try:
             results = evaluator.evaluate_all(
