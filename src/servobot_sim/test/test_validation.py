@@ -164,6 +164,24 @@ def test_malformed_requests_name_the_field(request_parts, field, corrupt):
     assert error.value.field.startswith(field.split('[')[0]), error.value
 
 
+@pytest.mark.parametrize('rule, field', [
+    ([12, 3, 4], 'pair_rules[2][1]'), ([-2, 3, 4], 'pair_rules[2][1]'),
+    ([1, 12, 4], 'pair_rules[2][1]'), ([1, 3, 16], 'pair_rules[2][1]'),
+    ([-1, 99, 99], None),  # an unused rule's sensor and gait are not read
+])
+def test_a_request_s_pair_rules_are_checked_entry_by_entry(request_parts, rule, field):
+    designs, seeds, scenario = request_parts
+    designs.pair_rules = np.array([[[1, 9, 4], [-1, 0, 0]]] * 4)
+    designs.pair_rules[2, 1] = rule
+    request = make_request(designs, seeds, scenario)
+    if field is None:
+        np.testing.assert_array_equal(parse_request(request)[0].pair_rules, designs.pair_rules)
+        return
+    with pytest.raises(ConfigError) as error:
+        parse_request(request)
+    assert (error.value.field, error.value.value) == (field, rule)
+
+
 def test_enabled_light_sensor_needs_a_range_and_kind_matches_the_index(tmp_path):
     def drop_range(d):
         d['design']['sensors'][8].update(enabled=True)

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import array
 import collections
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 import math
+import operator
 import struct
 from typing import Any
 
@@ -311,7 +312,9 @@ def parse_request(request: EvaluateDesigns.Request,
         arrays['sensor_range_cm'].reshape(n, NUM_SENSORS),
         arrays['rule_gait'].reshape(n, NUM_RULES).astype(np.int64),
         pairs.reshape(n, per_design, 3).astype(np.int64))
-    designs.validate(REQUEST)
+    # The other fields were checked above, entry by entry: what DesignBatch.validate
+    # would check again, at a tenth of a millisecond per request.
+    designs.validate_pair_rules(REQUEST)
     scenario = scenarios.scenario(request) if scenarios is not None \
         else scenario_from_request(request)
     return designs, seeds.reshape(n, request.trials), scenario
@@ -327,8 +330,41 @@ def scenario_from_request(request: EvaluateDesigns.Request) -> Scenario:
                     collision_response=_COLLISION_NAMES[request.collision_response])
 
 
-_DOUBLE = struct.Struct('<d')
 SCENARIO_MESSAGES = ('arena', 'gait_table', 'sensor_base', 'fitness')
+_FLOAT_TYPES = ('double', 'float')
+
+
+def _values(names: tuple[str, ...]) -> Callable[[Any], tuple]:
+    """Return a function giving the named attributes of an object as a tuple."""
+    get = operator.attrgetter(*names) if names else (lambda msg: ())
+    return (lambda msg: (get(msg),)) if len(names) == 1 else get
+
+
+_MESSAGE_KEYS: dict[type, Callable[[Any], tuple]] = {}
+
+
+def _message_key(msg_type: Any) -> Callable[[Any], tuple]:
+    """
+    Return a function giving a message's exact contents as a hashable tuple.
+
+    Built once per message type: its float fields are packed together by their
+    bits, its arrays taken by their bytes, its other fields (strings, integers,
+    booleans) as they are.
+    """
+    if msg_type in _MESSAGE_KEYS:
+        return _MESSAGE_KEYS[msg_type]
+    fields = msg_type.get_fields_and_field_types()
+    floats = tuple(name for name, kind in fields.items() if kind in _FLOAT_TYPES)
+    arrays = tuple(name for name, kind in fields.items() if kind.startswith('sequence<'))
+    others = tuple(name for name in fields if name not in floats and name not in arrays)
+    pack = struct.Struct(f'<{len(floats)}d').pack
+    get_floats, get_arrays, get_others = _values(floats), _values(arrays), _values(others)
+    tobytes = array.array.tobytes
+
+    def key(msg):
+        return (pack(*get_floats(msg)), *map(tobytes, get_arrays(msg)), *get_others(msg))
+    _MESSAGE_KEYS[msg_type] = key
+    return key
 
 
 def scenario_key(request: EvaluateDesigns.Request) -> tuple:
@@ -341,13 +377,7 @@ def scenario_key(request: EvaluateDesigns.Request) -> tuple:
     key = [request.trials, request.max_steps, request.collision_response]
     for name in SCENARIO_MESSAGES:
         msg = getattr(request, name)
-        for field in msg.get_fields_and_field_types():
-            value = getattr(msg, field)
-            if isinstance(value, float):
-                value = _DOUBLE.pack(value)
-            elif isinstance(value, array.array):
-                value = value.tobytes()
-            key.append(value)
+        key.append(_message_key(type(msg))(msg))
     return tuple(key)
 
 

@@ -75,10 +75,17 @@ class DesignBatch:
             design, rule = np.argwhere(bad)[0]
             raise ConfigError(source, f'rule_gait[{design}][{rule}]',
                               int(self.rule_gait[design, rule]), f'must be {GAIT_INDEX}')
+        self.validate_pair_rules(source)
+
+    def validate_pair_rules(self, source: object = 'design batch') -> None:
+        """Raise ConfigError naming the first malformed pair rule (validate checks all)."""
+        n = len(self.enabled)
         pairs = self.pair_rules
         if pairs.ndim != 3 or pairs.shape[0] != n or pairs.shape[2] != 3:
             raise ConfigError(source, 'pair_rules', f'shape {pairs.shape}',
                               f'must have shape ({n}, P, 3)')
+        if not pairs.size:  # the paper's designs have none
+            return
         active = pairs[:, :, 0] >= 0
         bad = (pairs[:, :, 0] < -1) | (pairs[:, :, 0] >= NUM_SENSORS) | (active & (
             (pairs[:, :, 1] < 0) | (pairs[:, :, 1] >= NUM_SENSORS)
