@@ -1,9 +1,12 @@
 """
 The worker node: serves EvaluateDesigns, scoring batches of designs with the kernel.
 
-The kernel runs in a thread of its own (it releases the GIL), so the node
-stays responsive: SIGINT or SIGTERM stops the worker within a fraction of a
-second even in the middle of a batch. A request over `max_request_robot_steps`
+A large request's kernel runs in a thread of its own (it releases the GIL), so
+the node stays responsive: SIGINT or SIGTERM stops the worker within a fraction
+of a second even in the middle of a batch. A small one (a paper-sized
+generation is 230,400 robot-steps, about 15 ms) runs in the node's own thread:
+the hand-off to the kernel thread and back cost more CPU than the rest of the
+request's handling. A request over `max_request_robot_steps`
 (designs x trials x max_steps) is refused with RESULT_INVALID_REQUEST before
 any work is done.
 """
@@ -36,6 +39,10 @@ SERVICE_NAME = '~/evaluate_designs'
 # The paper's generation is 256 x 3 x 300 = 230,400; the default allows 400 such
 # generations in one request (about 30 s of one core).
 MAX_REQUEST_ROBOT_STEPS = 100_000_000
+# Requests up to this many robot-steps (about 65 ms of kernel at 65 ns a step) are
+# scored in the executor's thread, where a stop signal waits for them to end;
+# larger ones in the kernel thread, where it does not.
+INLINE_ROBOT_STEPS = 1_000_000
 GROUP_PATTERN = r'([A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*)?'
 
 
@@ -121,9 +128,10 @@ class Worker(Node):
 
     def _warm_up(self):
         # Compile (or load from numba's cache) before the first request arrives, in
-        # the thread that will run the kernel.
+        # both threads that run the kernel.
         from servobot_sim.bench_sim import tiny_scenario_and_designs
         self.kernel.submit(evaluate_designs, *tiny_scenario_and_designs()).result()
+        evaluate_designs(*tiny_scenario_and_designs())
 
     def _refuse(self, response, message, internal=False, detail=''):
         """Fill an error response: an invalid request (warned) or an internal error (logged)."""
@@ -151,7 +159,10 @@ class Worker(Node):
                 f'max_request_robot_steps ({self.max_request_robot_steps}); send smaller '
                 'batches')
         try:
-            result = self._evaluate_interruptibly(designs, seeds, scenario)
+            if work <= INLINE_ROBOT_STEPS:
+                result = evaluate_designs(designs, seeds, scenario)
+            else:
+                result = self._evaluate_interruptibly(designs, seeds, scenario)
         except ExternalShutdownException:
             raise
         except Exception as error:  # never let one request take the worker down
