@@ -1,11 +1,13 @@
-"""Workers of another group, and workers given too much work or stopped mid-batch."""
+"""Workers of another group, workers given too much work, stopped mid-batch or kept busy."""
 
+import dataclasses
 import signal
 import time
 
 import numpy as np
 
-from harness import coordinator_command, log_text, PARAMS, spin_until, worker_command
+from harness import (coordinator_command, log_text, PARAMS, spin_until, wait_for,
+                     worker_command)
 from test_coordinator import SMALL
 
 
@@ -29,6 +31,10 @@ def _big_request(trials, max_steps):
     scenario = load_scenario(PARAMS / 'environments' / 'central_mountain.yaml',
                              PARAMS / 'gaits.yaml', PARAMS / 'sensor_base.yaml',
                              trials=trials, max_steps=max_steps)
+    # A goal no trial reaches (a blind design got to this one in 250 steps, so the
+    # request was over in 15 ms): every trial runs to max_steps.
+    scenario = dataclasses.replace(scenario, arena=dataclasses.replace(
+        scenario.arena, success_radius_cm=0.0))
     designs = random_designs(np.random.default_rng(3), 1)
     designs.enabled[:] = False  # blind: it walks on for every step
     seeds = np.arange(trials, dtype=np.uint64).reshape(1, trials)
@@ -56,10 +62,36 @@ def test_a_worker_stops_within_a_second_mid_batch(procs, ros_node):
         client = ros_node.create_client(EvaluateDesigns, f'/{name}_worker/evaluate_designs')
         assert client.wait_for_service(timeout_sec=30)
         # 1000 x 100,000 robot-steps: within the budget, half a minute of kernel.
-        client.call_async(_big_request(trials=1000, max_steps=100000))
+        future = client.call_async(_big_request(trials=1000, max_steps=100000))
         spin_until(ros_node, lambda: False, 1.0)  # the request is under way
         assert worker.poll() is None
+        assert not future.done(), f'{name}: the request ended before the signal'
         sent = time.monotonic()
         worker.send_signal(number)
         worker.wait(timeout=10)
         assert time.monotonic() - sent < 1.0, f'{name}: {time.monotonic() - sent:.2f} s'
+
+
+def test_a_busy_worker_answers_its_parameter_services_and_logs(procs, ros_node):
+    # The worker answers evaluate_designs outside the executor (ros_util.DirectService);
+    # its other services and its timer are served between requests.
+    from rcl_interfaces.srv import GetParameters
+    from servobot_msgs.srv import EvaluateDesigns
+    worker = procs.start('worker', worker_command('busy_worker', log_period_s=0.3))
+    client = ros_node.create_client(EvaluateDesigns, '/busy_worker/evaluate_designs')
+    parameters = ros_node.create_client(GetParameters, '/busy_worker/get_parameters')
+    assert client.wait_for_service(timeout_sec=30)
+    assert parameters.wait_for_service(timeout_sec=30)
+    request = _big_request(trials=3, max_steps=300)
+    asked = parameters.call_async(GetParameters.Request(names=['log_period_s']))
+    answers = 0
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and not (asked.done() and answers >= 50):
+        future = client.call_async(request)
+        assert spin_until(ros_node, future.done, 10), 'no reply'
+        assert future.result().success, future.result().message
+        answers += 1
+    assert asked.done(), f'no parameter reply while {answers} requests were answered'
+    assert [v.double_value for v in asked.result().values] == [0.3]
+    wait_for(lambda: 'robot-steps/s while simulating' in log_text(worker), 10,
+             'the throughput log line')

@@ -4,16 +4,20 @@ import difflib
 import re
 import signal
 import sys
-from typing import Any, Callable, Sequence
+import time
+from typing import Any, Callable, Sequence, TypeVar
 
 import rclpy
+from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.service import Service
 
 from servobot_sim.cli import cli_error
 from servobot_sim.model.config import load_yaml
@@ -173,7 +177,60 @@ class StopRequest:
         self.requested = True
 
 
-def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
+# The StopRequest of spin_node's loop, once it has started.
+_stop: StopRequest | None = None
+
+
+def stop_requested() -> bool:
+    """Whether Ctrl-C or SIGTERM asked spin_node to stop: a long callback looks, and ends."""
+    return _stop is not None and _stop.requested
+
+
+class DirectService:
+    """
+    One service answered from a wait set of its own, outside the executor.
+
+    For every callback, rclpy's SingleThreadedExecutor gathers the entities of
+    its nodes into a new wait set (a node has six parameter services besides its
+    own), waits, runs the callback as a task, then waits once more (its guard
+    condition, triggered by the task, wakes it): about 0.3 ms of CPU for one
+    request, as much as a worker's whole handling of one. Here a request costs
+    one wait on one service. The service stays one of its node's, so an
+    executor spinning the node answers it too when it finds a request first.
+    The callback must be a plain function (not a coroutine).
+    """
+
+    def __init__(self, service: Service, context: Context):
+        self.service = service
+        self.context = context
+        self._types: Any = service.srv_type  # its Request and Response classes
+        handle: Any = context.handle
+        with handle:
+            self._wait_set = _rclpy.WaitSet(0, 0, 0, 0, 1, 0, handle)
+
+    def serve(self, timeout_s: float) -> bool:
+        """Wait up to timeout_s for a request and answer it; return whether one was answered."""
+        service = self.service
+        with service.handle:
+            self._wait_set.clear_entities()
+            self._wait_set.add_service(service.handle)
+            self._wait_set.wait(int(timeout_s * 1e9))
+            if not self.context.ok():
+                raise ExternalShutdownException()
+            if not self._wait_set.get_ready_entities('service'):
+                return False
+            request, header = service.handle.service_take_request(self._types.Request)
+        if header is None:  # taken by another thread since
+            return False
+        service.send_response(service.callback(request, self._types.Response()), header)
+        return True
+
+
+NodeType = TypeVar('NodeType', bound=Node)
+
+
+def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
+              direct: Callable[[NodeType], Service] | None = None) -> None:
     """
     Create a node with factory() and spin it until Ctrl-C or SIGTERM; exit code 0.
 
@@ -185,21 +242,34 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> Non
     A ValueError while constructing (a bad parameter or parameter file, an
     undeclared parameter) is reported in one line naming what was wrong, and
     the process exits with 2.
+
+    direct: returns the node's busiest service, answered as a DirectService;
+    the node's other entities (parameter services, timers) are then served by
+    the executor when that service is idle and at least every STOP_POLL_S.
     """
     try:
         check_params_files(sys.argv if args is None else args)
     except ValueError as error:
         cli_error(error)
+    global _stop
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = StopRequest()
+    stop = _stop = StopRequest()
     node = None
     try:
         node = factory()
         reject_unknown_parameters(node, args)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        fast = DirectService(direct(node), node.context) if direct else None
+        others_served = time.monotonic()
         while not stop.requested and rclpy.ok():
-            executor.spin_once(timeout_sec=STOP_POLL_S)
+            if fast is None:
+                executor.spin_once(timeout_sec=STOP_POLL_S)
+                continue
+            answered = fast.serve(STOP_POLL_S)
+            if not answered or time.monotonic() - others_served >= STOP_POLL_S:
+                executor.spin_once(timeout_sec=0)
+                others_served = time.monotonic()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as error:

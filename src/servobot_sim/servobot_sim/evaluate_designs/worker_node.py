@@ -33,7 +33,8 @@ from servobot_msgs.srv import EvaluateDesigns
 from servobot_sim.evaluate_designs.codec import fill_response, parse_request, ScenarioCache
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.evaluation import evaluate_designs
-from servobot_sim.ros_util import declare, reject_unknown_parameters, spin_node
+from servobot_sim.ros_util import (declare, reject_unknown_parameters, spin_node,
+                                   stop_requested)
 
 SERVICE_NAME = '~/evaluate_designs'
 # The paper's generation is 256 x 3 x 300 = 230,400; the default allows 400 such
@@ -180,14 +181,15 @@ class Worker(Node):
         return fill_response(response, result)
 
     def _evaluate_interruptibly(self, designs, seeds, scenario):
-        # The kernel releases the GIL; waiting in short steps lets this thread take
-        # SIGINT (KeyboardInterrupt) and notice SIGTERM (the context shuts down).
+        # The kernel releases the GIL; waiting in short steps lets this thread run the
+        # SIGINT and SIGTERM handlers (spin_node's, which only set a flag) and notice
+        # them, or the context shutting down.
         future = self.kernel.submit(evaluate_designs, designs, seeds, scenario)
         while True:
             try:
                 return future.result(timeout=0.05)
             except TimeoutError:
-                if not self.context.ok():
+                if stop_requested() or not self.context.ok():
                     raise ExternalShutdownException()
 
     def log_throughput(self) -> None:
@@ -205,7 +207,7 @@ class Worker(Node):
 def main(args: list[str] | None = None) -> None:
     code: str | int | None = 0
     try:
-        spin_node(Worker, args)
+        spin_node(Worker, args, direct=lambda worker: worker.service)
     except SystemExit as exit_request:
         code = exit_request.code
     sys.stdout.flush()
