@@ -1,9 +1,12 @@
 """
 The worker node: serves EvaluateDesigns, scoring batches of designs with the kernel.
 
-The kernel runs in a thread of its own (it releases the GIL), so the node
-stays responsive: SIGINT or SIGTERM stops the worker within a fraction of a
-second even in the middle of a batch. A request over `max_request_robot_steps`
+A large request's kernel runs in a thread of its own (it releases the GIL), so
+the node stays responsive: SIGINT or SIGTERM stops the worker within a fraction
+of a second even in the middle of a batch. A small one (a paper-sized
+generation is 230,400 robot-steps, about 15 ms) runs in the node's own thread:
+the hand-off to the kernel thread and back cost more CPU than the rest of the
+request's handling. A request over `max_request_robot_steps`
 (designs x trials x max_steps) is refused with RESULT_INVALID_REQUEST before
 any work is done.
 """
@@ -30,12 +33,17 @@ from servobot_msgs.srv import EvaluateDesigns
 from servobot_sim.evaluate_designs.codec import fill_response, parse_request, ScenarioCache
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.evaluation import evaluate_designs
-from servobot_sim.ros_util import declare, reject_unknown_parameters, spin_node
+from servobot_sim.ros_util import (declare, reject_unknown_parameters, spin_node,
+                                   stop_requested)
 
 SERVICE_NAME = '~/evaluate_designs'
 # The paper's generation is 256 x 3 x 300 = 230,400; the default allows 400 such
 # generations in one request (about 30 s of one core).
 MAX_REQUEST_ROBOT_STEPS = 100_000_000
+# Requests up to this many robot-steps (about 65 ms of kernel at 65 ns a step) are
+# scored in the executor's thread, where a stop signal waits for them to end;
+# larger ones in the kernel thread, where it does not.
+INLINE_ROBOT_STEPS = 1_000_000
 GROUP_PATTERN = r'([A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*)?'
 
 
@@ -121,9 +129,10 @@ class Worker(Node):
 
     def _warm_up(self):
         # Compile (or load from numba's cache) before the first request arrives, in
-        # the thread that will run the kernel.
+        # both threads that run the kernel.
         from servobot_sim.bench_sim import tiny_scenario_and_designs
         self.kernel.submit(evaluate_designs, *tiny_scenario_and_designs()).result()
+        evaluate_designs(*tiny_scenario_and_designs())
 
     def _refuse(self, response, message, internal=False, detail=''):
         """Fill an error response: an invalid request (warned) or an internal error (logged)."""
@@ -151,7 +160,10 @@ class Worker(Node):
                 f'max_request_robot_steps ({self.max_request_robot_steps}); send smaller '
                 'batches')
         try:
-            result = self._evaluate_interruptibly(designs, seeds, scenario)
+            if work <= INLINE_ROBOT_STEPS:
+                result = evaluate_designs(designs, seeds, scenario)
+            else:
+                result = self._evaluate_interruptibly(designs, seeds, scenario)
         except ExternalShutdownException:
             raise
         except Exception as error:  # never let one request take the worker down
@@ -169,14 +181,15 @@ class Worker(Node):
         return fill_response(response, result)
 
     def _evaluate_interruptibly(self, designs, seeds, scenario):
-        # The kernel releases the GIL; waiting in short steps lets this thread take
-        # SIGINT (KeyboardInterrupt) and notice SIGTERM (the context shuts down).
+        # The kernel releases the GIL; waiting in short steps lets this thread run the
+        # SIGINT and SIGTERM handlers (spin_node's, which only set a flag) and notice
+        # them, or the context shutting down.
         future = self.kernel.submit(evaluate_designs, designs, seeds, scenario)
         while True:
             try:
                 return future.result(timeout=0.05)
             except TimeoutError:
-                if not self.context.ok():
+                if stop_requested() or not self.context.ok():
                     raise ExternalShutdownException()
 
     def log_throughput(self) -> None:
@@ -194,7 +207,7 @@ class Worker(Node):
 def main(args: list[str] | None = None) -> None:
     code: str | int | None = 0
     try:
-        spin_node(Worker, args)
+        spin_node(Worker, args, direct=lambda worker: worker.service)
     except SystemExit as exit_request:
         code = exit_request.code
     sys.stdout.flush()
