@@ -200,7 +200,7 @@ def test_every_design_of_every_problem_gets_its_own_answer_with_a_silent_worker(
 
 
 def honest_referee(designs, seeds, scenario):
-    """The coordinator's kernel, as the Service above answers: fitness = first seed."""
+    """Score as the Service above answers (fitness = first seed): the honest kernel."""
     return seeds[:, 0].astype(np.float64), np.ones(seeds.shape, dtype=bool), 0
 
 
