@@ -367,18 +367,28 @@ def _message_key(msg_type: Any) -> Callable[[Any], tuple]:
     return key
 
 
-def scenario_key(request: EvaluateDesigns.Request) -> tuple:
-    """
-    Return the exact contents of a request's scenario fields as a hashable key.
+class _Recent:
+    """A small LRU map: the latest `size` entries by key."""
 
-    Floats count by their bits (-0.0 is not 0.0, a NaN never equals anything
-    that is cached), arrays by their bytes.
-    """
-    key = [request.trials, request.max_steps, request.collision_response]
-    for name in SCENARIO_MESSAGES:
-        msg = getattr(request, name)
-        key.append(_message_key(type(msg))(msg))
-    return tuple(key)
+    def __init__(self, size: int):
+        self.size = size
+        self._entries: collections.OrderedDict = collections.OrderedDict()
+
+    def get(self, key: tuple) -> Any:
+        value = self._entries.get(key)
+        if value is not None:
+            self._entries.move_to_end(key)
+        return value
+
+    def put(self, key: tuple, value: Any) -> None:
+        self._entries[key] = value
+        if len(self._entries) > self.size:
+            self._entries.popitem(last=False)
+
+
+_PART_PARSERS: dict[str, Callable[[Any], Any]] = {
+    'arena': arena_from_msg, 'gait_table': gait_table_from_msg,
+    'sensor_base': sensor_base_from_msg, 'fitness': fitness_from_msg}
 
 
 class ScenarioCache:
@@ -386,24 +396,37 @@ class ScenarioCache:
     The scenarios of the latest requests, parsed and checked, by their exact contents.
 
     All the chunks of a generation carry the same scenario (one per environment);
-    a worker parses it for the first and finds it here for the others.
+    a worker parses it for the first and finds it here for the others. Each part
+    (arena, gait table, sensor base, fitness) is kept on its own as well: from one
+    generation to the next only the jittered arena changes, so a new generation's
+    scenario costs the worker the arena's parse alone.
     """
 
     def __init__(self, size: int = 8):
         self.size = size
-        self._parsed: collections.OrderedDict = collections.OrderedDict()
+        self._scenarios = _Recent(size)
+        self._parts = {name: _Recent(size) for name in SCENARIO_MESSAGES}
 
     def scenario(self, request: EvaluateDesigns.Request) -> Scenario:
         """Return the request's scenario; ConfigError, as parse_request, when malformed."""
-        key = scenario_key(request)
-        scenario = self._parsed.get(key)
-        if scenario is None:
-            scenario = scenario_from_request(request)  # only a valid one is kept
-            self._parsed[key] = scenario
-            if len(self._parsed) > self.size:
-                self._parsed.popitem(last=False)
-        else:
-            self._parsed.move_to_end(key)
+        messages = [getattr(request, name) for name in SCENARIO_MESSAGES]
+        part_keys = [_message_key(type(msg))(msg) for msg in messages]
+        key = (request.trials, request.max_steps, request.collision_response, *part_keys)
+        scenario = self._scenarios.get(key)
+        if scenario is not None:
+            return scenario
+        parts = {}
+        for name, msg, part_key in zip(SCENARIO_MESSAGES, messages, part_keys):
+            part = self._parts[name].get(part_key)
+            if part is None:
+                part = _PART_PARSERS[name](msg)  # only a valid one is kept
+                self._parts[name].put(part_key, part)
+            parts[name] = part
+        scenario = Scenario(arena=parts['arena'], gaits=parts['gait_table'],
+                            sensor_base=parts['sensor_base'], fitness=parts['fitness'],
+                            trials=int(request.trials), max_steps=int(request.max_steps),
+                            collision_response=_COLLISION_NAMES[request.collision_response])
+        self._scenarios.put(key, scenario)
         return scenario
 
 
