@@ -115,13 +115,14 @@ class DistributedRuns:
         d, g = self.dispatcher, self.args.generations
         pids = [os.getpid()] + [p.pid for p in self.workers.processes]
         cpu = [cpu_seconds(pid) for pid in pids]
-        requests, compute_s = d.requests, d.compute_time_s
+        requests, compute_s, send_s = d.requests, d.compute_time_s, d.send_time_s
         seconds, logbook, totals = timed_run(self.args, d)
         cpu = [cpu_seconds(pid) - before for pid, before in zip(pids, cpu)]
         self.requests = d.requests - requests
         print(f'CPU time per generation: coordinator {cpu[0] / g * 1e3:.1f} ms, workers '
               f'{sum(cpu[1:]) / g * 1e3:.1f} ms; kernel '
-              f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms')
+              f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms; building and sending a '
+              f'request: {(d.send_time_s - send_s) / max(self.requests, 1) * 1e3:.2f} ms')
         return seconds, logbook, totals
 
 

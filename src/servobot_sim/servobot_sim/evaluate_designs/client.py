@@ -146,6 +146,7 @@ class Dispatcher:
         self.helpers = set()  # every worker that answered, for the efficiency figure
         self.compute_time_s = 0.0
         self.requests = 0
+        self.send_time_s = 0.0  # building and sending requests, in this process (s)
         self._design_s = 0.01  # seconds a design takes a worker (moving average)
         self.notes = []
         self._last_discovery = -1e9
@@ -352,8 +353,12 @@ class Dispatcher:
         designs, seeds, scenario = gen.problems[job.problem]
         i = job.indices
         whole = slice(int(i[0]), int(i[-1]) + 1) if i[-1] - i[0] + 1 == len(i) else i
+        started = time.perf_counter()
         future = worker.client.call_async(make_request(
             designs[whole], seeds[whole], scenario, gen.messages[job.problem]))
+        # Requests go out one after another: with W workers the last one starts W sends
+        # after the first (the Scaling section's per-worker term).
+        self.send_time_s += time.perf_counter() - started
         self._in_flight[id(future)] = (future, worker.name, job, time.monotonic(), gen)
         worker.in_flight += 1
         self.requests += 1
