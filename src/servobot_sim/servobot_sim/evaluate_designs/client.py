@@ -353,12 +353,12 @@ class Dispatcher:
         designs, seeds, scenario = gen.problems[job.problem]
         i = job.indices
         whole = slice(int(i[0]), int(i[-1]) + 1) if i[-1] - i[0] + 1 == len(i) else i
-        started = time.perf_counter()
+        started = time.monotonic()
         future = worker.client.call_async(make_request(
             designs[whole], seeds[whole], scenario, gen.messages[job.problem]))
         # Requests go out one after another: with W workers the last one starts W sends
         # after the first (the Scaling section's per-worker term).
-        self.send_time_s += time.perf_counter() - started
+        self.send_time_s += time.monotonic() - started
         self._in_flight[id(future)] = (future, worker.name, job, time.monotonic(), gen)
         worker.in_flight += 1
         self.requests += 1
