@@ -121,7 +121,7 @@ EXCEPTIONS = {
         'a line the coordinator prints, not a command',
     'layouts=20 candidates=1517 rejected: light=14 overlap=1109 start=297 target=66 '
     'unreachable=11': 'a line make_arenas prints, not a command',
-    'T(W) = C / W + o,   speed-up S(W) = (C + o) / (C / W + o)': 'a formula, not a command',
+    'T(W) = C / W + o + s (W - 1),   speed-up S(W) = (C + o) / T(W)': 'a formula, not a command',
 }
 # The paper protocol's line of the experiment block is an exception too (the full
 # protocol, about an hour); the block is listed above for its quick line.
