@@ -2,6 +2,12 @@
 # The main job: evolve a ServoBot with params/evolve.yaml (set-up included).
 #   scripts/evolve.sh [--ros-args -p generations:=50 -p run_name:=quick ...]
 set -euo pipefail
+if [ "${1:-}" = --help ] || [ "${1:-}" = -h ]; then
+  sed -n '2,3p' "$0" | sed 's/^# \{0,1\}//'
+  echo "Parameters: params/evolve.yaml; each one's description and range: src/servobot_ga/servobot_ga/run/parameters.py."
+  echo "A second run needs another run_name (or resume:=true): a run folder is never overwritten."
+  exit 0
+fi
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" >&2
 # shellcheck disable=SC1091

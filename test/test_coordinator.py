@@ -262,14 +262,25 @@ def test_bad_parameters_stop_it_before_anything_starts(procs, tmp_path, override
     assert 'evolving' not in text
 
 
-def test_malformed_params_yaml(procs, tmp_path):
+@pytest.mark.parametrize('text, named', [
+    ('coordinator:\n  ros__parameters:\n    population_size: [256\n', 'not valid YAML at line'),
+    # rcl's own parser would stop with a traceback on this one
+    ('coordinator:\n  ros_parameters:\n    population_size: 256\n',
+     "has no ros__parameters: key; 'ros_parameters' should be 'ros__parameters'"),
+    # out of range in a file: the line names the file, the parameter, the value and the range
+    ('coordinator:\n  ros__parameters:\n    verify_fraction: 1.5\n',
+     "node /coordinator: parameter 'verify_fraction' = 1.5: must be within 0 to 1"),
+])
+def test_malformed_params_yaml(procs, tmp_path, text, named):
     bad = tmp_path / 'evolve.yaml'
-    bad.write_text('coordinator:\n  ros__parameters:\n    population_size: [256\n')
+    bad.write_text(text)
     command = coordinator_command(tmp_path / 'runs', 'x')
     command[command.index('--params-file') + 1] = str(bad)
     process = procs.start('yaml', command)
     assert process.wait(timeout=30) == 2
-    assert str(bad) in log_text(process) and 'YAML' in log_text(process)
+    lines = [line for line in log_text(process).splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith(f'error: {bad}: '), lines
+    assert named in lines[0]
 
 
 def test_an_existing_run_folder_is_not_overwritten(procs, tmp_path):

@@ -59,7 +59,8 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def unequal_main(argv: list[str] | None = None) -> None:
-    args = arguments(__doc__.splitlines()[1], argv, workers=2)
+    args = arguments('Benchmark: the whole stack with two workers, one of them slower '
+                     '(--slowdown).', argv, workers=2)
     args.workers = 2
     slowdown = args.slowdown
     rates, same = _measure(args, argv, slowdowns=(slowdown,))

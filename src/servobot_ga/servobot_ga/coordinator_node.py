@@ -137,7 +137,7 @@ class Coordinator(Node):
         self.get_logger().info(
             f'stack efficiency {rate / (workers * self.kernel_rate):.2f}: '
             f'{rate / 1e6:.2f} M robot-steps/s of generation time over {counted.generations} '
-            f'generations ({what}) on {workers} workers, against '
+            f'generations ({what}) on {workers} worker{"s" if workers != 1 else ""}, against '
             f'{self.kernel_rate / 1e6:.2f} M/s of the kernel on one core (measured in this '
             'process at start-up)')
 

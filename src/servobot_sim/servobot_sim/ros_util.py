@@ -20,7 +20,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.service import Service
 
 from servobot_sim.cli import cli_error
-from servobot_sim.model.config import load_yaml
+from servobot_sim.model.config import ConfigError, load_yaml
 
 # The project's QoS profiles, built once. LATCHED: the last message is kept for
 # late joiners (the arena, the path, the generation statistics). RELIABLE: commands
@@ -59,13 +59,42 @@ def declare(node: Node, name: str, default: Any, description: str, lo: float | N
     _string_as_list(node, name, default)
     try:
         return node.declare_parameter(name, default, descriptor).value
-    except InvalidParameterValueException as error:
-        raise ValueError(f'node {node.get_name()}: parameter {name!r}: {error}') from None
+    except InvalidParameterValueException:
+        override = node._parameter_overrides.get(name)
+        value = override.value if override is not None else default
+        raise ValueError(f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: '
+                         f'parameter {name!r} = {value!r}: must be within '
+                         f'{_bound(lo, "-inf")} to {_bound(hi, "inf")}') from None
     except Exception as error:  # rclpy raises several types for a wrongly typed value
         if type(error).__name__ in ('InvalidParameterTypeException',):
-            raise ValueError(f'node {node.get_name()}: parameter {name!r} must be of the '
-                             f'type of its default {default!r}: {error}') from None
+            kind = type(default).__name__
+            hint = ' (write 1.0, not 1)' if isinstance(default, float) else ''
+            raise ValueError(f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: '
+                             f'parameter {name!r} must be a {kind}, like its default '
+                             f'{default!r}{hint}') from None
         raise
+
+
+def _bound(value, missing):
+    return missing if value is None else f'{value:g}'
+
+
+def _given_in(node, name):
+    """Return 'FILE: ' when a --params-file of this process sets parameter name for node."""
+    argv = sys.argv
+    if any(flag in ('-p', '--param') and value.split(':=')[0] == name
+           for flag, value in zip(argv, argv[1:])):
+        return ''  # given on the command line, which a file does not override
+    for path in reversed(params_files(argv)):
+        try:
+            data = load_yaml(path)
+        except ValueError:
+            continue
+        for section, parameters in _sections(data):
+            if section_matches(section, node.get_fully_qualified_name()) \
+                    and name in _flatten(parameters):
+                return f'{path}: '
+    return ''
 
 
 def _string_as_list(node, name, default):
@@ -83,9 +112,31 @@ def params_files(argv: Sequence[str]) -> list[str]:
 
 
 def check_params_files(argv: Sequence[str]) -> None:
-    """Fail early, naming the file, when a --params-file is missing or malformed YAML."""
+    """
+    Fail early, naming the file, when a --params-file is missing or malformed.
+
+    Malformed: not YAML, or a section whose parameters are not under
+    `ros__parameters:` (rcl would fail with a traceback).
+    """
     for path in params_files(argv):
-        load_yaml(path)
+        _check_sections(load_yaml(path), path)
+
+
+def _check_sections(data, path, prefix=''):
+    for key, value in data.items():
+        name = prefix + '/' + str(key).strip('/')
+        if not isinstance(value, dict) or 'ros__parameters' in value:
+            if not isinstance(value, dict):
+                raise ConfigError(path, name, value, 'must be a section holding '
+                                  'ros__parameters: (or namespaces of such sections)')
+            continue
+        typo = difflib.get_close_matches('ros__parameters', [str(k) for k in value], n=1)
+        if typo or not all(isinstance(v, dict) for v in value.values()):
+            # a node's section without the key (a namespace holds only sections)
+            hint = f"; {typo[0]!r} should be 'ros__parameters'" if typo else ''
+            raise ConfigError(path, name, sorted(map(str, value)),
+                              f'has no ros__parameters: key{hint}')
+        _check_sections(value, path, name)
 
 
 def _sections(data, prefix=''):

@@ -102,7 +102,7 @@ def test_load_yaml_names_the_file_for_each_problem(tmp_path):
     assert missing.problem == 'cannot be read (No such file or directory)'
     bad = tmp_path / 'bad.yaml'
     bad.write_text('a: [1\n')
-    assert error_of(load_yaml, bad).problem.startswith('is not valid YAML: ')
+    assert error_of(load_yaml, bad).problem.startswith('is not valid YAML at line 2, column 1: ')
     listed = tmp_path / 'list.yaml'
     listed.write_text('- 1\n')
     error = error_of(load_yaml, listed)

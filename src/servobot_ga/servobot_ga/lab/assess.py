@@ -42,6 +42,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--collision-response', default='slide',
                         help='slide, turn_in_place or reject; see the README')
     args = parser.parse_args(argv)
+    if args.starts < 1:
+        parser.error(f'argument --starts: {args.starts}: must be at least 1')
     try:
         designs = load_design(resolve(args.design))
         scenario = load_scenario(args.environment, args.gaits, args.sensor_base,

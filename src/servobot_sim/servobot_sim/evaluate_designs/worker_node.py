@@ -38,7 +38,7 @@ from servobot_sim.ros_util import (declare, reject_unknown_parameters, spin_node
 
 SERVICE_NAME = '~/evaluate_designs'
 # The paper's generation is 256 x 3 x 300 = 230,400; the default allows 400 such
-# generations in one request (about 30 s of one core).
+# generations in one request (10-20 s of one core at 5-10 M robot-steps/s).
 MAX_REQUEST_ROBOT_STEPS = 100_000_000
 # Requests up to this many robot-steps (about 65 ms of kernel at 65 ns a step) are
 # scored in the executor's thread, where a stop signal waits for them to end;

@@ -41,7 +41,11 @@ def load_yaml(path: str | pathlib.Path) -> dict[str, Any]:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:
-        raise ConfigError(path, '<file>', str(path), f'is not valid YAML: {error}')
+        mark = getattr(error, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        problem = getattr(error, 'problem', None) or str(error).splitlines()[0]
+        raise ConfigError(path, '<file>', str(path),
+                          f'is not valid YAML{where}: {problem}') from None
     if not isinstance(data, dict):
         raise ConfigError(path, '<file>', type(data).__name__, 'must be a YAML mapping')
     return data
