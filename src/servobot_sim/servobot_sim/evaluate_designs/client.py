@@ -135,6 +135,7 @@ class Dispatcher:
         self.discovery_period_s = discovery_period_s
         self.min_chunk_designs = min_chunk_designs
         self.verify_fraction = verify_fraction
+        self.worker_group = worker_group
         self.namespaces = {group_namespace(worker_group)}
         if private_group is not None:
             self.namespaces.add(group_namespace(private_group))
@@ -210,8 +211,11 @@ class Dispatcher:
                 idle_since = time.monotonic()
             elif time.monotonic() - idle_since > self.no_worker_timeout_s:
                 raise NoWorkersError(
-                    f'no EvaluateDesigns worker for {self.no_worker_timeout_s:.0f} s; start '
-                    'workers (ros2 run servobot_sim worker) or set local_workers > 0')
+                    f'no EvaluateDesigns worker for {self.no_worker_timeout_s:.0f} s in '
+                    f'worker_group {self.worker_group!r}; start workers '
+                    '(ros2 run servobot_sim worker, or install/servobot_sim/lib/servobot_sim/'
+                    'worker) with the same worker_group and ROS_DOMAIN_ID, or set '
+                    'local_workers > 0')
             # Round robin, one request per worker and pass, so that the first (largest)
             # chunks of a generation go to different workers.
             hungry = sorted(ready, key=lambda w: w.in_flight)
