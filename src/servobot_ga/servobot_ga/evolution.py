@@ -21,8 +21,8 @@ from servobot_sim.model.sensor_base import NUM_SENSORS, SENSOR_NAMES
 from servobot_sim.model.splitmix import mix64
 
 from servobot_ga.genome import GenomeLayout
-from servobot_ga.operators import (crossover_apply, crossover_draws, roulette_pick,
-                                   roulette_weights_usable)
+from servobot_ga.operators import (crossover_apply, crossover_draws, mutation_apply,
+                                   roulette_pick, roulette_weights_usable)
 
 _MASK64 = (1 << 64) - 1
 
@@ -207,7 +207,7 @@ class GeneticAlgorithm:
         other_rate = s.mutation_rate_after_success if any_success \
             else s.mutation_rate_before_success
         rates = np.where(self.rule_mask, s.rule_mutation_rate, other_rate)
-        children = children ^ (draws.mutation < rates).astype(children.dtype)
+        children = mutation_apply(children, rates, draws.mutation)
         return np.concatenate([self.population[order[:s.elitism]], children])
 
     def state_dict(self) -> dict[str, np.ndarray]:

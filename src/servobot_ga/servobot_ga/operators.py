@@ -92,5 +92,10 @@ def crossover_apply(parents_a: np.ndarray, parents_b: np.ndarray,
 def bit_flip_mutation(genomes: np.ndarray, rates: float | np.ndarray,
                       rng: np.random.Generator) -> np.ndarray:
     """Flip each bit with its own probability; rates broadcasts over the bit axis."""
-    flips = rng.random(genomes.shape) < rates
-    return genomes ^ flips.astype(genomes.dtype)
+    return mutation_apply(genomes, rates, rng.random(genomes.shape))
+
+
+def mutation_apply(genomes: np.ndarray, rates: float | np.ndarray,
+                   uniforms: np.ndarray) -> np.ndarray:
+    """Flip the bits whose uniform in [0, 1) is below their rate."""
+    return genomes ^ (uniforms < rates).astype(genomes.dtype)
