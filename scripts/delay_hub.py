@@ -146,17 +146,20 @@ def forward(fds: list[int], delay_s: float) -> None:
                 except BlockingIOError:
                     break
                 if delay_s == 0:
-                    for fd in fds:
-                        if fd != source:
-                            send(fd, frame)
+                    broadcast(fds, source, frame)
                 else:
                     in_flight.append((time.monotonic() + delay_s, source, frame))
         now = time.monotonic()
         while in_flight and in_flight[0][0] <= now:
             _, source, frame = in_flight.popleft()
-            for fd in fds:
-                if fd != source:
-                    send(fd, frame)
+            broadcast(fds, source, frame)
+
+
+def broadcast(fds: list[int], source: int, frame: bytes) -> None:
+    """Send a frame read from TAP source to every other TAP, as a hub does."""
+    for fd in fds:
+        if fd != source:
+            send(fd, frame)
 
 
 def stop(signum: int, frame: object) -> NoReturn:

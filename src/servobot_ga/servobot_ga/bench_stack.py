@@ -64,9 +64,9 @@ def unequal_main(argv: list[str] | None = None) -> None:
     args.workers = 2
     slowdown = args.slowdown
     rates, same = _measure(args, argv, slowdowns=(slowdown,))
-    capacity = [single * (1.0 + 1.0 / slowdown) for _, single in rates]
+    share = 1.0 + 1.0 / slowdown  # the pair's capacity in single-core kernels
     efficiency, median_capacity = median_pair(
-        [(rate / c, c) for (rate, _), c in zip(rates, capacity)])
+        [(rate / (single * share), single * share) for rate, single in rates])
     print(f'capacity of the two workers (median repeat): {median_capacity / 1e6:.3f} M '
           'robot-steps/s')
     print(f'unequal_efficiency={efficiency:.3f}')

@@ -87,13 +87,11 @@ def _given_in(node, name):
         return ''  # given on the command line, which a file does not override
     for path in reversed(params_files(argv)):
         try:
-            data = load_yaml(path)
+            _, matching = _node_sections(path, node.get_fully_qualified_name())
         except ValueError:
             continue
-        for section, parameters in _sections(data):
-            if section_matches(section, node.get_fully_qualified_name()) \
-                    and name in _flatten(parameters):
-                return f'{path}: '
+        if any(name in _flatten(parameters) for _, parameters in matching):
+            return f'{path}: '
     return ''
 
 
@@ -119,16 +117,23 @@ def check_params_files(argv: Sequence[str]) -> None:
     `ros__parameters:` (rcl would fail with a traceback).
     """
     for path in params_files(argv):
-        _check_sections(load_yaml(path), path)
+        list(_sections(load_yaml(path), path))
 
 
-def _check_sections(data, path, prefix=''):
+def _sections(data, path, prefix=''):
+    """
+    Yield (node name, parameters) of a params file's `<node>: ros__parameters:` sections.
+
+    A value that is not a section, or a node's section without `ros__parameters:`,
+    raises ConfigError naming the file and the section.
+    """
     for key, value in data.items():
         name = prefix + '/' + str(key).strip('/')
-        if not isinstance(value, dict) or 'ros__parameters' in value:
-            if not isinstance(value, dict):
-                raise ConfigError(path, name, value, 'must be a section holding '
-                                  'ros__parameters: (or namespaces of such sections)')
+        if not isinstance(value, dict):
+            raise ConfigError(path, name, value, 'must be a section holding '
+                              'ros__parameters: (or namespaces of such sections)')
+        if 'ros__parameters' in value:
+            yield name, value['ros__parameters'] or {}
             continue
         typo = difflib.get_close_matches('ros__parameters', [str(k) for k in value], n=1)
         if typo or not all(isinstance(v, dict) for v in value.values()):
@@ -136,19 +141,13 @@ def _check_sections(data, path, prefix=''):
             hint = f"; {typo[0]!r} should be 'ros__parameters'" if typo else ''
             raise ConfigError(path, name, sorted(map(str, value)),
                               f'has no ros__parameters: key{hint}')
-        _check_sections(value, path, name)
+        yield from _sections(value, path, name)
 
 
-def _sections(data, prefix=''):
-    """Yield (node name, parameters) of a params file's `<node>: ros__parameters:` sections."""
-    for key, value in data.items():
-        if not isinstance(value, dict):
-            continue
-        name = prefix + '/' + str(key).strip('/')
-        if 'ros__parameters' in value:
-            yield name, value['ros__parameters'] or {}
-        else:  # a namespace holding nodes
-            yield from _sections(value, name)
+def _node_sections(path, node_name):
+    """Return (all sections, those naming node_name) of a params file."""
+    sections = list(_sections(load_yaml(path), path))
+    return sections, [(s, params) for s, params in sections if section_matches(s, node_name)]
 
 
 def _flatten(parameters, prefix=''):
@@ -188,8 +187,7 @@ def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> 
     name = node.get_fully_qualified_name()
     shared = set()
     for path in params_files(argv):
-        sections = list(_sections(load_yaml(path)))
-        matching = [(s, params) for s, params in sections if section_matches(s, name)]
+        sections, matching = _node_sections(path, name)
         if not matching:
             close = difflib.get_close_matches(name, [s for s, _ in sections], n=1)
             raise ValueError(

@@ -398,7 +398,7 @@ class Dispatcher:
             self.helpers.add(name)
             if job.verify and not gen.answered(job):
                 gen.early_checks.append((job, name, fitness, success))  # settled at _accept
-            elif job.verify or gen.answered(job):
+            elif gen.answered(job):  # a check, or a second answer (a backup copy's)
                 self._check(gen, job, name, fitness, success)
             else:
                 self._accept(gen, job, name, fitness, success, response.robot_steps)

@@ -131,8 +131,9 @@ class Worker(Node):
         # Compile (or load from numba's cache) before the first request arrives, in
         # both threads that run the kernel.
         from servobot_sim.bench_sim import tiny_scenario_and_designs
-        self.kernel.submit(evaluate_designs, *tiny_scenario_and_designs()).result()
-        evaluate_designs(*tiny_scenario_and_designs())
+        tiny = tiny_scenario_and_designs()
+        self.kernel.submit(evaluate_designs, *tiny).result()
+        evaluate_designs(*tiny)
 
     def _refuse(self, response, message, internal=False, detail=''):
         """Fill an error response: an invalid request (warned) or an internal error (logged)."""
