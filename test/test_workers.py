@@ -95,3 +95,22 @@ def test_a_busy_worker_answers_its_parameter_services_and_logs(procs, ros_node):
     assert [v.double_value for v in asked.result().values] == [0.3]
     wait_for(lambda: 'robot-steps/s while simulating' in log_text(worker), 10,
              'the throughput log line')
+
+
+def test_answers_are_taken_from_a_wait_set_of_the_clients_alone(procs, ros_node):
+    """ResponseWaitSet, the coordinator's way to its workers' answers, over real DDS."""
+    from servobot_msgs.srv import EvaluateDesigns
+    from servobot_sim.ros_util import ResponseWaitSet
+    procs.start('worker', worker_command('direct_worker'))
+    client = ros_node.create_client(EvaluateDesigns, '/direct_worker/evaluate_designs')
+    assert client.wait_for_service(timeout_sec=30)
+    responses = ResponseWaitSet(ros_node.context)
+    assert responses.wait([client], 0.05) == 0  # nothing asked: it times out, takes nothing
+    futures = [client.call_async(_big_request(trials=1, max_steps=10)) for _ in range(2)]
+    answered = 0
+    deadline = time.monotonic() + 10
+    while answered < 2 and time.monotonic() < deadline:
+        answered += responses.wait([client], 0.5)
+    assert answered == 2
+    assert all(future.done() and future.result().success for future in futures)
+    assert not client._pending_requests  # each answered request left the client's table

@@ -9,8 +9,10 @@ the kernel, then through the coordinator's Dispatcher over `--workers` local
 worker processes on the ROS domain (started once). With one worker the
 difference is the dispatch overhead itself (request building, serialisation,
 DDS, spinning); every run must give identical statistics. The machine's speed
-drifts between runs (here by up to 1.8x over minutes), so each pair is timed
-back to back and the figure is the median pair's. The last line is
+drifts (here by up to 1.8x over minutes, and by 10-20 % between two runs of
+ten seconds each), so the two runs of a pair advance in turns, `--segment`
+generations at a time (each continues its own GA, so both are still one
+512-generation run), and the figure is the median pair's. The last line is
 `in_process_s=<n> distributed_s=<n> overhead_pct=<n>`, of the median pair.
 """
 
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+import dataclasses
 import os
 import sys
 import tempfile
@@ -46,6 +49,8 @@ def arguments(description: str, argv: list[str] | None,
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--repeats', type=int, default=3,
                         help='pairs of runs; the figure is the median pair\'s')
+    parser.add_argument('--segment', type=int, default=32,
+                        help='generations each run of a pair advances in its turn')
     parser.add_argument('--batches-per-worker', type=int, default=1)
     parser.add_argument('--min-chunk-designs', type=int, default=8)
     parser.add_argument('--slowdown', type=float, default=2.0,
@@ -57,30 +62,34 @@ def arguments(description: str, argv: list[str] | None,
     return args
 
 
-def timed_run(args: argparse.Namespace,
-              evaluator: Evaluator) -> tuple[float, list[dict], RunTotals]:
-    """Run the benchmark's GA with evaluator; return (seconds, logbook, RunTotals)."""
-    ga = GeneticAlgorithm(args.settings, args.seed)
-    max_fitness = args.scenario.fitness.max_fitness(args.scenario.max_steps)
-    started = time.perf_counter()
-    totals = evolve(ga, args.scenario, args.seed, evaluator, max_fitness)
-    return time.perf_counter() - started, ga.logbook, totals
+class Segmented:
+    """One GA run advanced a segment at a time; its seconds and totals summed over segments."""
 
+    def __init__(self, args: argparse.Namespace, evaluator: Evaluator):
+        self.args, self.evaluator = args, evaluator
+        self.ga = GeneticAlgorithm(args.settings, args.seed)
+        self.seconds = 0.0
+        self.totals = RunTotals()
 
-def in_process_run(args: argparse.Namespace) -> tuple[float, list[dict], RunTotals, float]:
-    """Run in this process; return (seconds, logbook, totals, kernel-only seconds)."""
-    evaluate_in_process(*tiny_scenario_and_designs())  # compile before timing
-    evaluator = InProcess()
-    seconds, logbook, totals = timed_run(args, evaluator)
-    return seconds, logbook, totals, evaluator.compute_time_s
+    def advance(self, stop: int) -> None:
+        """Run on to generation `stop` (the run's settings but for where it ends)."""
+        scenario = self.args.scenario
+        self.ga.settings = dataclasses.replace(self.ga.settings, generations=stop)
+        started = time.perf_counter()
+        totals = evolve(self.ga, scenario, self.args.seed, self.evaluator,
+                        scenario.fitness.max_fitness(scenario.max_steps))
+        self.seconds += time.perf_counter() - started
+        for field in dataclasses.fields(RunTotals):
+            setattr(self.totals, field.name,
+                    getattr(self.totals, field.name) + getattr(totals, field.name))
 
 
 class DistributedRuns:
     """
-    Local workers and a Dispatcher over them, for timed runs of the benchmark's GA.
+    Local workers and a Dispatcher over them, for paired runs of the benchmark's GA.
 
         with DistributedRuns(args, argv) as runs:
-            seconds, logbook, totals = runs.run()
+            in_process, distributed = runs.pair()
 
     slowdowns: the `slowdown` parameter of the first workers (benchmarks of unequal workers).
     """
@@ -103,6 +112,7 @@ class DistributedRuns:
                                      worker_group=self.workers.group,
                                      dead_services=self.workers.dead_services)
         self.dispatcher.wait_for_workers(self.args.workers, 60)
+        evaluate_in_process(*tiny_scenario_and_designs())  # compile before timing
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -110,20 +120,32 @@ class DistributedRuns:
         self.node.destroy_node()
         rclpy.try_shutdown()
 
-    def run(self) -> tuple[float, list[dict], RunTotals]:
-        """Time one run over the workers; print the CPU each side spent per generation."""
-        d, g = self.dispatcher, self.args.generations
+    def pair(self) -> tuple[Segmented, Segmented]:
+        """
+        Run the GA in this process and over the workers, in turns; return both runs.
+
+        Prints the CPU each side spent per generation of the distributed run.
+        """
+        d, args = self.dispatcher, self.args
+        local, remote = Segmented(args, InProcess()), Segmented(args, d)
         pids = [os.getpid()] + [p.pid for p in self.workers.processes]
-        cpu = [cpu_seconds(pid) for pid in pids]
+        cpu = [0.0] * len(pids)
         requests, compute_s, send_s = d.requests, d.compute_time_s, d.send_time_s
-        seconds, logbook, totals = timed_run(self.args, d)
-        cpu = [cpu_seconds(pid) - before for pid, before in zip(pids, cpu)]
+        for stop in range(args.segment, args.generations + args.segment, args.segment):
+            stop = min(stop, args.generations)
+            local.advance(stop)
+            before = [cpu_seconds(pid) for pid in pids]
+            remote.advance(stop)
+            cpu = [total + cpu_seconds(pid) - at
+                   for total, pid, at in zip(cpu, pids, before)]
+        g = args.generations
         self.requests = d.requests - requests
         print(f'CPU time per generation: coordinator {cpu[0] / g * 1e3:.1f} ms, workers '
-              f'{sum(cpu[1:]) / g * 1e3:.1f} ms; kernel '
-              f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms; building and sending a '
+              f'{sum(cpu[1:]) / g * 1e3:.1f} ms; kernel in the workers '
+              f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms, in this process '
+              f'{local.evaluator.compute_time_s / g * 1e3:.1f} ms; building and sending a '
               f'request: {(d.send_time_s - send_s) / max(self.requests, 1) * 1e3:.2f} ms')
-        return seconds, logbook, totals
+        return local, remote
 
 
 def median_pair(pairs: Sequence[tuple]) -> tuple:
@@ -149,9 +171,9 @@ def main(argv: list[str] | None = None) -> None:
     same = True
     with DistributedRuns(args, argv) as runs:
         for repeat in range(args.repeats):
-            in_process_s, local_log, _, _ = in_process_run(args)
-            distributed_s, remote_log, _ = runs.run()
-            same = same and same_statistics(local_log, remote_log)
+            local, remote = runs.pair()
+            in_process_s, distributed_s = local.seconds, remote.seconds
+            same = same and same_statistics(local.ga.logbook, remote.ga.logbook)
             overhead = 100.0 * (distributed_s - in_process_s) / in_process_s
             per_request = (distributed_s - in_process_s) / runs.requests * 1e3
             print(f'pair {repeat + 1}: {args.generations} generations in {in_process_s:.2f} s '

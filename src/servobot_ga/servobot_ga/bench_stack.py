@@ -15,9 +15,10 @@ bench_unequal does the same with two workers of which one idles after each
 request as long as it computed (`slowdown` 2: a machine at half speed). The
 capacity of the pair is the kernel's single-core figure x (1 + 1/slowdown);
 the last line is `unequal_efficiency=<ratio>`, generation throughput over that
-capacity. Both runs must give the in-process run's statistics. Each repeat times
-a distributed run and its in-process replay back to back (the machine's speed
-drifts between runs); the figure is the median repeat's.
+capacity. Both runs must give the in-process run's statistics. Each repeat is
+a distributed run and its in-process replay, advancing in turns `--segment`
+generations at a time (the machine's speed drifts); the figure is the median
+repeat's.
 """
 
 from __future__ import annotations
@@ -25,8 +26,7 @@ from __future__ import annotations
 import os
 import sys
 
-from servobot_ga.bench_dispatch import (arguments, DistributedRuns, in_process_run,
-                                        median_pair, same_statistics)
+from servobot_ga.bench_dispatch import arguments, DistributedRuns, median_pair, same_statistics
 
 
 def _measure(args, argv, slowdowns=()):
@@ -35,10 +35,10 @@ def _measure(args, argv, slowdowns=()):
     same = True
     with DistributedRuns(args, argv, slowdowns) as runs:
         for repeat in range(args.repeats):
-            seconds, remote_log, totals = runs.run()
-            _, local_log, local_totals, kernel_s = in_process_run(args)
-            single = local_totals.robot_steps / kernel_s
-            same = same and same_statistics(local_log, remote_log)
+            local, remote = runs.pair()
+            seconds, totals = remote.seconds, remote.totals
+            single = local.totals.robot_steps / local.evaluator.compute_time_s
+            same = same and same_statistics(local.ga.logbook, remote.ga.logbook)
             print(f'repeat {repeat + 1}: over {args.workers} workers '
                   f'({len(runs.dispatcher.helpers)} answered) {args.generations} generations '
                   f'in {seconds:.2f} s, {totals.robot_steps} robot-steps in '

@@ -1,5 +1,6 @@
 """ROS glue every package's nodes share: declared parameters with ranges, the spin loop, QoS."""
 
+import contextlib
 import difflib
 import re
 import signal
@@ -273,6 +274,55 @@ class DirectService:
             return False
         service.send_response(service.callback(request, self._types.Response()), header)
         return True
+
+
+class ResponseWaitSet:
+    """
+    The answers of service clients taken from a wait set of their own, outside the executor.
+
+    The client side of DirectService: waiting in SingleThreadedExecutor.spin_once
+    gathers all of the node's entities into a new wait set, and an answer then
+    costs a task and a second wake-up; here one wait covers the clients with
+    requests in flight, and each answer completes its call_async future at
+    once. The clients stay their node's, so an executor spinning the node
+    still takes an answer it finds first.
+    """
+
+    def __init__(self, context: Context):
+        self.context = context
+        self._wait_set: Any = None
+        self._size = -1
+
+    def wait(self, clients: Sequence[Any], timeout_s: float) -> int:
+        """Wait up to timeout_s for answers to clients; complete their futures; return how many."""
+        if len(clients) != self._size:
+            handle: Any = self.context.handle
+            with handle:
+                self._wait_set = _rclpy.WaitSet(0, 0, 0, len(clients), 0, 0, handle)
+            self._size = len(clients)
+        with contextlib.ExitStack() as held:
+            for client in clients:
+                held.enter_context(client.handle)
+            self._wait_set.clear_entities()
+            for client in clients:
+                self._wait_set.add_client(client.handle)
+            self._wait_set.wait(int(timeout_s * 1e9))
+            if not self.context.ok():
+                raise ExternalShutdownException()
+            ready = self._wait_set.get_ready_entities('client')
+            taken = [(client, *client.handle.take_response(client.srv_type.Response))
+                     for client in clients if client.handle.pointer in ready]
+        answered = 0
+        for client, header, response in taken:
+            if header is None:  # taken by the executor since
+                continue
+            try:
+                future = client.get_pending_request(header.request_id.sequence_number)
+            except KeyError:  # a request given up on
+                continue
+            future.set_result(response)
+            answered += 1
+        return answered
 
 
 NodeType = TypeVar('NodeType', bound=Node)

@@ -85,7 +85,9 @@ def problem(n, first_seed=1):
 
 
 def dispatcher(*names, executor=None):
-    dispatcher = Dispatcher(Node(), executor, request_timeout_s=TIMEOUT_S)
+    # direct_responses off: no DDS here, the test's executor answers the requests.
+    dispatcher = Dispatcher(Node(), executor, request_timeout_s=TIMEOUT_S,
+                            direct_responses=False)
     for name in names:
         dispatcher.workers[name] = _Worker(name, Service())
     return dispatcher
@@ -206,7 +208,7 @@ def honest_referee(designs, seeds, scenario):
 
 def checking_dispatcher(*names):
     d = Dispatcher(Node(), None, request_timeout_s=TIMEOUT_S, verify_fraction=1.0,
-                   referee=honest_referee)
+                   direct_responses=False, referee=honest_referee)
     for name in names:
         d.workers[name] = _Worker(name, Service())
     return d
@@ -242,3 +244,13 @@ def test_a_check_answered_before_the_answer_it_checks_still_catches_a_liar(clock
     d._collect(gen, future)  # a's answer lands: the early check settles it, a is caught
     assert d.banned == {'a'} and not gen.early_checks
     assert [job.indices.tolist() for job in gen.retry] == [list(range(8))]  # a's redone
+
+
+def test_a_generation_uses_the_scenario_part_made_ahead_for_that_very_scenario():
+    p = problem(4)
+    made_ahead = {'arena': 'made ahead'}
+    prepared = {id(p[2]): (p[2], made_ahead)}
+    assert _Generation([p], prepared).messages == [made_ahead]
+    other = problem(4)  # an equal scenario, but not the one prepared for
+    assert _Generation([other], {id(p[2]): (p[2], made_ahead)}).messages[0] is not made_ahead
+    assert _Generation([p]).messages[0]['arena'].name == p[2].arena.name

@@ -6,8 +6,9 @@ The generation loop, shared by the coordinator and the benchmarks.
 Each generation's problems go to `evaluator.evaluate_all` (a Dispatcher, or
 InProcess here); the previous generation's output work (after_generation:
 statistics, files, messages), the next breeding's random draws
-(`GeneticAlgorithm.prepare_breeding`) and the next generation's jittered arena
-and trial seeds run while the workers compute, so they are off the
+(`GeneticAlgorithm.prepare_breeding`), the next generation's jittered arena
+and trial seeds, and what the evaluator makes of them (`prepare`: a request's
+scenario part) run while the workers compute, so they are off the
 generational barrier. Nothing here imports rclpy.
 """
 
@@ -54,10 +55,14 @@ class Evaluator(Protocol):
     """What evolve scores a generation with: InProcess, or the workers' Dispatcher."""
 
     notes: list[str]
+    compute_time_s: float  # the kernel's seconds, summed over every call
 
     def evaluate_all(self, problems: Sequence[Problem],
                      background: Callable[[], object] | None = None) -> list[Result]:
         """Score (designs, seeds, scenario) batches; background() runs once meanwhile."""
+
+    def prepare(self, scenarios: Sequence[Scenario]) -> None:
+        """Make ahead what the next evaluate_all's scenarios need."""
 
 
 class InProcess:
@@ -78,6 +83,9 @@ class InProcess:
             self.compute_time_s += result.compute_time_s
             results.append((result.fitness, result.trial_success, result.robot_steps))
         return results
+
+    def prepare(self, scenarios: Sequence[Scenario]) -> None:
+        """Nothing to make ahead in this process."""
 
 
 class _Once:
@@ -117,6 +125,7 @@ def evolve(ga: GeneticAlgorithm, scenarios: Scenario | Sequence[Scenario], run_s
             task()  # first: it may checkpoint the GA, whose state the next call leaves alone
             ga.prepare_breeding()
             upcoming = upcoming_fixed_parts(ga, scenarios, run_seed)
+            evaluator.prepare([parts.scenario for parts in upcoming])
 
         try:
             results = evaluator.evaluate_all(

@@ -37,6 +37,7 @@ from servobot_msgs.srv import EvaluateDesigns
 
 from servobot_sim.evaluate_designs.codec import from_array, make_request, scenario_messages
 from servobot_sim.evaluate_designs.worker_node import group_namespace, service_namespace
+from servobot_sim.ros_util import ResponseWaitSet
 
 if TYPE_CHECKING:
     from servobot_sim.evaluate_designs.codec import Problem, Result
@@ -49,6 +50,8 @@ BACKUP_SLACK_S = 0.05  # plus this, for the round trip and the scheduler
 # A check (verify_fraction) is waited for at least this long once all else is answered, so
 # that a loaded machine does not let a liar's answers through unchecked (s).
 CHECK_PATIENCE_S = 1.0
+# The executor (the node's parameter services) is spun at least this often during a run (s).
+OTHERS_PERIOD_S = 0.1
 
 
 def _evaluate_here(designs, seeds, scenario):
@@ -88,9 +91,12 @@ class _Job:
 class _Generation:
     """The answers of one evaluate_all call, design by design."""
 
-    def __init__(self, problems):
+    def __init__(self, problems, prepared=None):
         self.problems = problems
-        self.messages = [scenario_messages(s) for _, _, s in problems]
+        # Each scenario's part of a request: made ahead by Dispatcher.prepare, else here.
+        prepared = prepared or {}
+        self.messages = [prepared[id(s)][1] if prepared.get(id(s), (None,))[0] is s
+                         else scenario_messages(s) for _, _, s in problems]
         self.fitness = [np.empty(len(d)) for d, _, _ in problems]
         self.success = [np.zeros(s.shape, dtype=bool) for _, s, _ in problems]
         self.owner = [np.full(len(d), None, dtype=object) for d, _, _ in problems]
@@ -125,7 +131,8 @@ class Dispatcher:
     def __init__(self, node, executor, request_timeout_s=30.0, no_worker_timeout_s=60.0,
                  batches_per_worker=1, max_in_flight=2, discovery_period_s=0.5,
                  min_chunk_designs=8, verify_fraction=0.0, worker_group='',
-                 private_group=None, dead_services=None, seed=0, referee=None):
+                 private_group=None, dead_services=None, seed=0, referee=None,
+                 direct_responses=True):
         self.node = node
         self.executor = executor
         self.request_timeout_s = request_timeout_s
@@ -155,6 +162,11 @@ class Dispatcher:
         # generation stay until they end, as they keep their worker busy.
         self._in_flight = {}
         self._warned_single = False
+        # Answers are waited for on the workers' clients alone (ResponseWaitSet), the
+        # executor spun every OTHERS_PERIOD_S; None: the executor only.
+        self._responses = ResponseWaitSet(node.context) if direct_responses else None
+        self._others_served = -1e9
+        self._prepared: dict[int, tuple] = {}  # id(scenario) -> (scenario, its messages)
 
     def discover(self, force: bool = False) -> None:
         now = time.monotonic()
@@ -189,6 +201,10 @@ class Dispatcher:
         return [w for w in self.workers.values()
                 if w.excluded_until <= now and w.client.service_is_ready()]
 
+    def prepare(self, scenarios: Sequence[Scenario]) -> None:
+        """Make the requests' scenario part for a coming evaluate_all's scenarios."""
+        self._prepared = {id(s): (s, scenario_messages(s)) for s in scenarios}
+
     def evaluate(self, designs: DesignBatch, seeds: np.ndarray, scenario: Scenario) -> Result:
         """Return (fitness, trial_success, robot_steps) for one batch."""
         return self.evaluate_all([(designs, seeds, scenario)])[0]
@@ -201,8 +217,8 @@ class Dispatcher:
         background(), when given, runs once after the first requests are out:
         work of the coordinator that need not hold the workers up.
         """
-        gen = _Generation(problems)
-        self.discover(force=True)
+        gen = _Generation(problems, self._prepared)
+        self.discover(force=not self.ready_workers())
         idle_since = time.monotonic()
         while not gen.complete(self._in_flight):
             self.discover()
@@ -239,9 +255,8 @@ class Dispatcher:
                         for w in ready))
             if gen.all_answered() and not gen.left_to_cut() and not gen.retry:
                 self._give_up_overdue_checks(gen)
-            self.executor.spin_once(timeout_sec=0.05 if self._in_flight else 0.1)
-            # Answers are found by polling: a done-callback would cost the executor a task
-            # and another wake-up per answer.
+            self._wait()
+            # Answers are found by polling: a done-callback would cost a wake-up per answer.
             for future in [e[0] for e in self._in_flight.values() if e[0].done()]:
                 self._collect(gen, future)
             self._expire(gen)
@@ -252,6 +267,18 @@ class Dispatcher:
                         if job.problem == p)
             results.append((gen.fitness[p], gen.success[p], steps))
         return results
+
+    def _wait(self):
+        """Wait for answers, and serve the node's other entities (parameters) now and then."""
+        clients = {entry[1]: self.workers[entry[1]].client for entry in self._in_flight.values()
+                   if entry[1] in self.workers}
+        now = time.monotonic()
+        if self._responses is None or not clients \
+                or now - self._others_served >= OTHERS_PERIOD_S:
+            self._others_served = now
+            self.executor.spin_once(timeout_sec=0.05 if self._in_flight else 0.1)
+        else:
+            self._responses.wait(list(clients.values()), 0.05)
 
     def _next_job(self, gen, worker, ready):
         # A worker's own share goes before checks of others', so that the first round
