@@ -140,6 +140,7 @@ class DistributedRuns:
                    for total, pid, at in zip(cpu, pids, before)]
         g = args.generations
         self.requests = d.requests - requests
+        self.cpu_s = sum(cpu)  # every process of the distributed run: coordinator and workers
         print(f'CPU time per generation: coordinator {cpu[0] / g * 1e3:.1f} ms, workers '
               f'{sum(cpu[1:]) / g * 1e3:.1f} ms; kernel in the workers '
               f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms, in this process '
