@@ -18,11 +18,11 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from servobot_sim.model.sensor_base import NUM_SENSORS, SENSOR_NAMES
-from servobot_sim.model.splitmix import mix64
+from servobot_sim.model.splitmix import mix64, mix64_int
 
 from servobot_ga.genome import GenomeLayout
 from servobot_ga.operators import (crossover_apply, crossover_draws, mutation_apply,
-                                   roulette_pick, roulette_weights_usable)
+                                   roulette_cdf, roulette_pick_from_cdf)
 
 _MASK64 = (1 << 64) - 1
 
@@ -65,9 +65,9 @@ def trial_seeds(run_seed: int, generation: int, individuals: npt.ArrayLike,
     """
     ind = np.asarray(individuals, dtype=np.uint64)[:, None]
     trial = np.arange(trials, dtype=np.uint64)[None, :]
-    h = mix64(np.uint64(run_seed & _MASK64))
-    h = mix64(h ^ np.uint64(generation))
-    h = mix64(h ^ ind)
+    # The scalar steps on Python integers: the same 64-bit arithmetic, far cheaper.
+    h = mix64_int(mix64_int(run_seed & _MASK64) ^ (generation & _MASK64))
+    h = mix64(np.uint64(h) ^ ind)
     return mix64(h ^ trial)
 
 
@@ -110,6 +110,11 @@ class GeneticAlgorithm:
         self.evaluated_fitness: np.ndarray | None = None
         self.segments = layout.segments()
         self.rule_mask = layout.rule_mask()
+        # Each bit's mutation rates, by (rule rate, other rate): made once, not each breeding.
+        self._rates: dict[tuple[float, float], np.ndarray] = {}
+        # The generator prepare_breeding draws ahead from; it and self.rng change
+        # places at each breeding that uses the draws (one made once, not each time).
+        self._spare_rng = np.random.Generator(np.random.PCG64(0))
         # The next breeding's random numbers, drawn ahead by prepare_breeding (while the
         # workers compute) from a copy of the generator: (draws, the copy after them).
         self._prepared: tuple[BreedingDraws, np.random.Generator] | None = None
@@ -139,20 +144,23 @@ class GeneticAlgorithm:
         best = int(order[0])
         # The elite's sensors straight from its on/off bits: the caller holds the
         # generation's decoded designs, so the elite is not decoded again here.
-        best_enabled = self.population[best, self.layout.enabled_slice].astype(bool)
+        best_enabled = self.population[best, self.layout.enabled_slice].astype(bool).tolist()
+        top, mean = float(fitness[best]), float(fitness.mean())
+        std, low = float(fitness.std()), float(fitness.min())
+        succeeded = successes > 0
         record = {
             'generation': self.generation,
-            'best': float(fitness[best]),
-            'mean': float(fitness.mean()),
-            'std': float(fitness.std()),
-            'min': float(fitness.min()),
-            'best_pct': 100.0 * float(fitness[best]) / max_fitness,
-            'mean_pct': 100.0 * float(fitness.mean()) / max_fitness,
-            'std_pct': 100.0 * float(fitness.std()) / max_fitness,
-            'min_pct': 100.0 * float(fitness.min()) / max_fitness,
-            'successes': int((successes > 0).sum()),
+            'best': top,
+            'mean': mean,
+            'std': std,
+            'min': low,
+            'best_pct': 100.0 * top / max_fitness,
+            'mean_pct': 100.0 * mean / max_fitness,
+            'std_pct': 100.0 * std / max_fitness,
+            'min_pct': 100.0 * low / max_fitness,
+            'successes': int(succeeded.sum()),
             'best_successes': int(successes[best]),
-            'best_sensors': int(best_enabled.sum()),
+            'best_sensors': sum(best_enabled),
             'best_sensor_names': '+'.join(
                 SENSOR_NAMES[k] for k in range(NUM_SENSORS) if best_enabled[k]),
             'robot_steps': int(robot_steps),
@@ -161,7 +169,7 @@ class GeneticAlgorithm:
         self.logbook.append(record)
         self.current_best_index = best  # the elite's index in the generation just told
         self.evaluated_population, self.evaluated_fitness = self.population, fitness.copy()
-        self.population = self._breed(fitness, order, any_success=bool((successes > 0).any()))
+        self.population = self._breed(fitness, order, any_success=bool(succeeded.any()))
         self.generation += 1
         return record
 
@@ -175,7 +183,9 @@ class GeneticAlgorithm:
         The results are those of drawing in tell.
         """
         if self._prepared is None:
-            ahead = np.random.Generator(type(self.rng.bit_generator)())
+            ahead = self._spare_rng
+            if type(ahead.bit_generator) is not type(self.rng.bit_generator):
+                ahead = np.random.Generator(type(self.rng.bit_generator)())
             ahead.bit_generator.state = self.rng.bit_generator.state
             self._prepared = (self._draw(ahead, by_fitness=True), ahead)
 
@@ -192,13 +202,15 @@ class GeneticAlgorithm:
 
     def _breed(self, fitness, order, any_success):
         s = self.settings
-        by_fitness = roulette_weights_usable(fitness)
+        cdf = roulette_cdf(fitness)
         prepared, self._prepared = self._prepared, None
-        if prepared is not None and by_fitness:
-            draws, self.rng = prepared
+        if prepared is not None and cdf is not None:
+            draws, ahead = prepared
+            self.rng, self._spare_rng = ahead, self.rng
         else:
-            draws = self._draw(self.rng, by_fitness)
-        parents = roulette_pick(fitness, draws.selection) if by_fitness else draws.selection
+            draws = self._draw(self.rng, cdf is not None)
+        parents = roulette_pick_from_cdf(cdf, draws.selection) if cdf is not None \
+            else draws.selection
         pairs = len(draws.crossing)
         child_a, child_b = crossover_apply(self.population[parents[:pairs]],
                                            self.population[parents[pairs:]], self.segments,
@@ -206,7 +218,10 @@ class GeneticAlgorithm:
         children = np.concatenate([child_a, child_b])[:len(draws.mutation)]
         other_rate = s.mutation_rate_after_success if any_success \
             else s.mutation_rate_before_success
-        rates = np.where(self.rule_mask, s.rule_mutation_rate, other_rate)
+        rates = self._rates.get((s.rule_mutation_rate, other_rate))
+        if rates is None:
+            rates = np.where(self.rule_mask, s.rule_mutation_rate, other_rate)
+            self._rates[(s.rule_mutation_rate, other_rate)] = rates
         children = mutation_apply(children, rates, draws.mutation)
         return np.concatenate([self.population[order[:s.elitism]], children])
 

@@ -1,7 +1,12 @@
 """GA operators on whole populations (numpy arrays) with an explicit Generator."""
 
+import functools
+
 import numpy as np
 import numpy.typing as npt
+
+_LOW_32 = np.uint64(0xFFFFFFFF)
+_SHIFT_32 = np.uint64(32)
 
 
 def roulette_select(fitness: npt.ArrayLike, count: int,
@@ -19,9 +24,24 @@ def roulette_select(fitness: npt.ArrayLike, count: int,
 
 def roulette_weights_usable(fitness: npt.ArrayLike) -> bool:
     """Return whether fitness gives selection weights (else selection is uniform)."""
+    return roulette_cdf(fitness) is not None
+
+
+def roulette_cdf(fitness: npt.ArrayLike) -> np.ndarray | None:
+    """
+    Return roulette selection's cumulative weights, or None when selection is uniform.
+
+    One pass over the fitness serves both the test of roulette_weights_usable
+    and the picks of roulette_pick_from_cdf.
+    """
     fitness = np.asarray(fitness, dtype=np.float64)
-    total = (fitness - min(0.0, fitness.min())).sum()
-    return bool(np.isfinite(total) and total > 0.0)
+    weights = fitness - min(0.0, fitness.min())
+    total = weights.sum()
+    if not (np.isfinite(total) and total > 0.0):
+        return None
+    cdf = (weights / total).cumsum()
+    cdf /= cdf[-1]
+    return cdf
 
 
 def roulette_pick(fitness: npt.ArrayLike, uniforms: np.ndarray) -> np.ndarray:
@@ -35,6 +55,11 @@ def roulette_pick(fitness: npt.ArrayLike, uniforms: np.ndarray) -> np.ndarray:
     weights = fitness - min(0.0, fitness.min())
     cdf = (weights / weights.sum()).cumsum()
     cdf /= cdf[-1]
+    return roulette_pick_from_cdf(cdf, uniforms)
+
+
+def roulette_pick_from_cdf(cdf: np.ndarray, uniforms: np.ndarray) -> np.ndarray:
+    """Return the parents that uniforms in [0, 1) pick from roulette_cdf's weights."""
     return cdf.searchsorted(uniforms, side='right').astype(np.int64)
 
 
@@ -57,24 +82,86 @@ def crossover_draws(pairs: int, segments: list[tuple[int, int]],
     """
     Draw a crossover's random numbers: (one uniform per pair, cuts of shape (pairs, segments)).
 
-    The cuts are drawn segment by segment (the draw order is part of the results).
+    The numbers are those of drawing the cuts segment by segment, rng.integers(start
+    + 1, stop, size=pairs) each (crossover_cuts_by_segment; the draw order is part of
+    the results), made in one draw: numpy bounds an int64 of a range below 2**32 by
+    Lemire's method on the generator's 32-bit outputs, so the block of all those
+    outputs, scaled per segment, gives the same cuts and leaves the generator in the
+    same state, unless a 32-bit output is rejected (about once in 10**5
+    generations); then the cuts are drawn anew segment by segment.
     """
     crossing = rng.random(pairs)
+    plan = _cut_plan(tuple(segments))
+    if plan.wide:
+        return crossing, crossover_cuts_by_segment(pairs, segments, rng)
+    if plan.drawn.size == 0:
+        return crossing, np.repeat(plan.fixed, pairs, axis=0)
+    before = rng.bit_generator.state
+    outputs = rng.integers(0, 1 << 32, size=(plan.drawn.size, pairs), dtype=np.uint32)
+    scaled = outputs.astype(np.uint64)
+    scaled *= plan.spans
+    if ((scaled & _LOW_32) < plan.thresholds).any():
+        rng.bit_generator.state = before
+        return crossing, crossover_cuts_by_segment(pairs, segments, rng)
+    cuts = np.repeat(plan.fixed, pairs, axis=0)
+    cuts[:, plan.drawn] += (scaled >> _SHIFT_32).T.astype(np.int64)
+    return crossing, cuts
+
+
+def crossover_cuts_by_segment(pairs: int, segments: list[tuple[int, int]],
+                              rng: np.random.Generator) -> np.ndarray:
+    """Draw the (pairs, segments) cut points one segment after the other."""
     cuts = np.empty((pairs, len(segments)), dtype=np.int64)
     for index, (start, stop) in enumerate(segments):
         cuts[:, index] = rng.integers(start + 1, stop, size=pairs) if stop - start > 1 \
             else stop
-    return crossing, cuts
+    return cuts
+
+
+class _CutPlan:
+    """What crossover_draws needs of a list of segments, worked out once per list."""
+
+    def __init__(self, segments: tuple[tuple[int, int], ...]) -> None:
+        # numpy draws nothing for a one-bit set (its cut is its stop, never reached)
+        # nor for a two-bit set (its one cut is its middle).
+        self.fixed = np.array([[stop if stop - start <= 1 else start + 1
+                                for start, stop in segments]], dtype=np.int64)
+        self.drawn = np.array([index for index, (start, stop) in enumerate(segments)
+                               if stop - start > 2], dtype=np.intp)
+        # Lemire: a 32-bit output x gives (x * span) >> 32, span being the count of
+        # cut points; it is rejected when (x * span) mod 2**32 < 2**32 mod span.
+        spans = [segments[index][1] - segments[index][0] - 1 for index in self.drawn]
+        # numpy takes 64-bit outputs for a span beyond 2**32: drawn segment by segment.
+        self.wide = any(span > 1 << 32 for span in spans)
+        self.spans = np.array(spans, dtype=np.uint64)[:, None]
+        self.thresholds = np.array([(1 << 32) % span for span in spans],
+                                   dtype=np.uint64)[:, None]
+
+
+@functools.lru_cache(maxsize=16)
+def _cut_plan(segments: tuple[tuple[int, int], ...]) -> _CutPlan:
+    return _CutPlan(segments)
 
 
 def crossover_apply(parents_a: np.ndarray, parents_b: np.ndarray,
                     segments: list[tuple[int, int]], crossing: np.ndarray,
                     cuts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Cross the pairs where crossing is true at cuts (from crossover_draws)."""
-    positions = np.arange(parents_a.shape[1])
+    positions, segment_of = _segment_map(tuple(segments), parents_a.shape[1])
     # The mask is built in one whole-array step: each position compares itself with its
     # own segment's cut. Positions outside every segment are never taken (their column
     # is the genome's length).
+    all_cuts = np.concatenate([cuts, np.full((len(cuts), 1), positions.size)], axis=1)
+    take_b = positions[None, :] >= all_cuts[:, segment_of]
+    take_b &= crossing[:, None]
+    return np.where(take_b, parents_b, parents_a), np.where(take_b, parents_a, parents_b)
+
+
+@functools.lru_cache(maxsize=16)
+def _segment_map(segments: tuple[tuple[int, int], ...],
+                 length: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return (positions, the segment of each position, len(segments) outside all)."""
+    positions = np.arange(length)
     segment_of = np.full(positions.size, len(segments))
     taken_to = 0
     for index in sorted(range(len(segments)), key=lambda k: segments[k]):
@@ -83,10 +170,9 @@ def crossover_apply(parents_a: np.ndarray, parents_b: np.ndarray,
             raise ValueError(f'segments overlap at ({start}, {stop})')
         taken_to = max(taken_to, stop)
         segment_of[start:stop] = index
-    all_cuts = np.concatenate([cuts, np.full((len(cuts), 1), positions.size)], axis=1)
-    take_b = positions[None, :] >= all_cuts[:, segment_of]
-    take_b &= crossing[:, None]
-    return np.where(take_b, parents_b, parents_a), np.where(take_b, parents_a, parents_b)
+    positions.flags.writeable = False
+    segment_of.flags.writeable = False
+    return positions, segment_of
 
 
 def bit_flip_mutation(genomes: np.ndarray, rates: float | np.ndarray,
@@ -98,4 +184,7 @@ def bit_flip_mutation(genomes: np.ndarray, rates: float | np.ndarray,
 def mutation_apply(genomes: np.ndarray, rates: float | np.ndarray,
                    uniforms: np.ndarray) -> np.ndarray:
     """Flip the bits whose uniform in [0, 1) is below their rate."""
-    return genomes ^ (uniforms < rates).astype(genomes.dtype)
+    flips = uniforms < rates
+    # A bool array read as uint8 is its 0/1 values: no copy needed for uint8 genomes.
+    return genomes ^ (flips.view(np.uint8) if genomes.dtype == np.uint8
+                      else flips.astype(genomes.dtype))

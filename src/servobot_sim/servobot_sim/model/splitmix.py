@@ -14,6 +14,17 @@ MULTIPLIER_1 = 0xBF58476D1CE4E5B9
 MULTIPLIER_2 = 0x94D049BB133111EB
 
 
+_MASK64 = (1 << 64) - 1
+
+
+def mix64_int(x: int) -> int:
+    """Return mix64 of one value on Python integers (x taken modulo 2**64)."""
+    z = (x + GAMMA) & _MASK64
+    z = ((z ^ (z >> 30)) * MULTIPLIER_1) & _MASK64
+    z = ((z ^ (z >> 27)) * MULTIPLIER_2) & _MASK64
+    return z ^ (z >> 31)
+
+
 def mix64(x: npt.ArrayLike) -> np.ndarray:
     """Return splitmix64's output for states x - GAMMA: finaliser(x + GAMMA), over uint64."""
     z: np.ndarray = np.asarray(x, dtype=np.uint64)
