@@ -21,7 +21,7 @@ from servobot_sim.model.sensor_base import NUM_SENSORS, SENSOR_NAMES
 from servobot_sim.model.splitmix import mix64, mix64_int
 
 from servobot_ga.genome import GenomeLayout
-from servobot_ga.operators import (crossover_apply, crossover_draws, mutation_apply,
+from servobot_ga.operators import (crossover_apply, crossover_draws, mutation_flips,
                                    roulette_cdf, roulette_pick_from_cdf)
 
 _MASK64 = (1 << 64) - 1
@@ -212,18 +212,24 @@ class GeneticAlgorithm:
         parents = roulette_pick_from_cdf(cdf, draws.selection) if cdf is not None \
             else draws.selection
         pairs = len(draws.crossing)
-        child_a, child_b = crossover_apply(self.population[parents[:pairs]],
-                                           self.population[parents[pairs:]], self.segments,
-                                           draws.crossing < s.crossover_rate, draws.cuts)
-        children = np.concatenate([child_a, child_b])[:len(draws.mutation)]
+        parent_genomes = self.population[parents]
+        child_a, child_b = crossover_apply(parent_genomes[:pairs], parent_genomes[pairs:],
+                                           self.segments, draws.crossing < s.crossover_rate,
+                                           draws.cuts)
         other_rate = s.mutation_rate_after_success if any_success \
             else s.mutation_rate_before_success
         rates = self._rates.get((s.rule_mutation_rate, other_rate))
         if rates is None:
             rates = np.where(self.rule_mask, s.rule_mutation_rate, other_rate)
             self._rates[(s.rule_mutation_rate, other_rate)] = rates
-        children = mutation_apply(children, rates, draws.mutation)
-        return np.concatenate([self.population[order[:s.elitism]], children])
+        # The elite, then the children (a's, then b's up to the count), mutated in place.
+        bred = np.empty_like(self.population)
+        bred[:s.elitism] = self.population[order[:s.elitism]]
+        children = bred[s.elitism:]
+        children[:pairs] = child_a[:len(children)]
+        children[pairs:] = child_b[:len(children) - pairs]
+        children ^= mutation_flips(rates, draws.mutation)
+        return bred
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """Return everything needed to resume: population, logbook, RNG state."""

@@ -19,6 +19,7 @@ states, so this layout is the one that adds up to 212.
 """
 
 import dataclasses
+import functools
 
 import numpy as np
 import numpy.typing as npt
@@ -100,7 +101,15 @@ class GenomeLayout:
 def _to_int(bits, width):
     """Read the last axis of bits (..., k * width) as k big-endian integers."""
     shaped = bits.reshape(bits.shape[:-1] + (-1, width)).astype(np.int64)
-    return shaped @ (1 << np.arange(width - 1, -1, -1, dtype=np.int64))
+    return shaped @ _place_values(width)
+
+
+@functools.lru_cache(maxsize=None)
+def _place_values(width):
+    """Return the place value of each of a width-bit number's bits, most significant first."""
+    values = 1 << np.arange(width - 1, -1, -1, dtype=np.int64)
+    values.flags.writeable = False
+    return values
 
 
 def _to_bits(values, width):
@@ -118,11 +127,15 @@ def decode(genomes: npt.ArrayLike, layout: GenomeLayout = GenomeLayout()) -> Des
     ranges = np.zeros((n, NUM_SENSORS))
     ranges[:, LIGHT_SENSORS] = layout.range_cm(
         _to_int(genomes[:, layout.range_slice], layout.range_bits))
-    pairs = genomes[:, layout.pair_slice].reshape(n, layout.pair_rules, layout.pair_rule_bits)
-    on = pairs[:, :, 0].astype(bool)
-    fields = _to_int(pairs[:, :, 1:].reshape(n, -1), 4).reshape(n, layout.pair_rules, 3)
-    pair_rules = np.stack([np.where(on, fields[:, :, 0] % NUM_SENSORS, -1),
-                           fields[:, :, 1] % NUM_SENSORS, fields[:, :, 2]], axis=2)
+    if layout.pair_rules:
+        pairs = genomes[:, layout.pair_slice].reshape(n, layout.pair_rules,
+                                                       layout.pair_rule_bits)
+        on = pairs[:, :, 0].astype(bool)
+        fields = _to_int(pairs[:, :, 1:].reshape(n, -1), 4).reshape(n, layout.pair_rules, 3)
+        pair_rules = np.stack([np.where(on, fields[:, :, 0] % NUM_SENSORS, -1),
+                               fields[:, :, 1] % NUM_SENSORS, fields[:, :, 2]], axis=2)
+    else:  # what the lines above make of no pair rules
+        pair_rules = np.zeros((n, 0, 3), dtype=np.int64)
     return DesignBatch(
         enabled=genomes[:, layout.enabled_slice].astype(bool),
         heading_deg=layout.heading_deg(_to_int(genomes[:, layout.heading_slice],

@@ -150,10 +150,17 @@ def crossover_apply(parents_a: np.ndarray, parents_b: np.ndarray,
     positions, segment_of = _segment_map(tuple(segments), parents_a.shape[1])
     # The mask is built in one whole-array step: each position compares itself with its
     # own segment's cut. Positions outside every segment are never taken (their column
-    # is the genome's length).
-    all_cuts = np.concatenate([cuts, np.full((len(cuts), 1), positions.size)], axis=1)
-    take_b = positions[None, :] >= all_cuts[:, segment_of]
-    take_b &= crossing[:, None]
+    # is the genome's length), nor any position of a pair that does not cross (its cuts
+    # are the genome's length too).
+    length = positions.size
+    all_cuts = np.full((len(cuts), len(segments) + 1), length, dtype=positions.dtype)
+    all_cuts[:, :-1] = np.where(crossing[:, None], np.clip(cuts, 0, length), length)
+    take_b = positions >= all_cuts[:, segment_of]
+    if parents_a.dtype == np.uint8 and parents_b.dtype == np.uint8:
+        # The bits that differ, where b's are taken: flipping them swaps a's for b's.
+        swapped = parents_a ^ parents_b
+        swapped *= take_b.view(np.uint8)
+        return parents_a ^ swapped, parents_b ^ swapped
     return np.where(take_b, parents_b, parents_a), np.where(take_b, parents_a, parents_b)
 
 
@@ -161,7 +168,8 @@ def crossover_apply(parents_a: np.ndarray, parents_b: np.ndarray,
 def _segment_map(segments: tuple[tuple[int, int], ...],
                  length: int) -> tuple[np.ndarray, np.ndarray]:
     """Return (positions, the segment of each position, len(segments) outside all)."""
-    positions = np.arange(length)
+    # Positions and cuts compared in the smallest integers that hold a genome's length.
+    positions = np.arange(length, dtype=np.int16 if length < 1 << 15 else np.int64)
     segment_of = np.full(positions.size, len(segments))
     taken_to = 0
     for index in sorted(range(len(segments)), key=lambda k: segments[k]):
@@ -184,7 +192,11 @@ def bit_flip_mutation(genomes: np.ndarray, rates: float | np.ndarray,
 def mutation_apply(genomes: np.ndarray, rates: float | np.ndarray,
                    uniforms: np.ndarray) -> np.ndarray:
     """Flip the bits whose uniform in [0, 1) is below their rate."""
-    flips = uniforms < rates
-    # A bool array read as uint8 is its 0/1 values: no copy needed for uint8 genomes.
-    return genomes ^ (flips.view(np.uint8) if genomes.dtype == np.uint8
-                      else flips.astype(genomes.dtype))
+    return genomes ^ (mutation_flips(rates, uniforms) if genomes.dtype == np.uint8
+                      else (uniforms < rates).astype(genomes.dtype))
+
+
+def mutation_flips(rates: float | np.ndarray, uniforms: np.ndarray) -> np.ndarray:
+    """Return 1 (uint8) where a bit's uniform is below its rate, else 0: what to flip."""
+    # A bool array read as uint8 is its 0/1 values: no copy.
+    return (uniforms < rates).view(np.uint8)
