@@ -98,14 +98,17 @@ def crossover_draws(pairs: int, segments: list[tuple[int, int]],
         return crossing, np.repeat(plan.fixed, pairs, axis=0)
     before = rng.bit_generator.state
     outputs = rng.integers(0, 1 << 32, size=(plan.drawn.size, pairs), dtype=np.uint32)
-    scaled = outputs.astype(np.uint64)
-    scaled *= plan.spans
-    if ((scaled & _LOW_32) < plan.thresholds).any():
+    # (x * span) mod 2**32, the part Lemire's rejection looks at, in wrapping uint32.
+    if (outputs * plan.spans_32 < plan.thresholds_32).any():
         rng.bit_generator.state = before
         return crossing, crossover_cuts_by_segment(pairs, segments, rng)
-    cuts = np.repeat(plan.fixed, pairs, axis=0)
-    cuts[:, plan.drawn] += (scaled >> _SHIFT_32).T.astype(np.int64)
-    return crossing, cuts
+    scaled = outputs.astype(np.uint64)
+    scaled *= plan.spans
+    scaled >>= _SHIFT_32
+    # Built segment by segment (rows), as drawn; returned pair by pair.
+    cuts = np.repeat(plan.fixed.T, pairs, axis=1)
+    cuts[plan.drawn] += scaled.view(np.int64)  # each below 2**32: the same numbers
+    return crossing, np.ascontiguousarray(cuts.T)
 
 
 def crossover_cuts_by_segment(pairs: int, segments: list[tuple[int, int]],
@@ -134,8 +137,9 @@ class _CutPlan:
         # numpy takes 64-bit outputs for a span beyond 2**32: drawn segment by segment.
         self.wide = any(span > 1 << 32 for span in spans)
         self.spans = np.array(spans, dtype=np.uint64)[:, None]
-        self.thresholds = np.array([(1 << 32) % span for span in spans],
-                                   dtype=np.uint64)[:, None]
+        self.spans_32 = (self.spans & _LOW_32).astype(np.uint32)
+        self.thresholds_32 = np.array([(1 << 32) % span for span in spans],
+                                      dtype=np.uint32)[:, None]
 
 
 @functools.lru_cache(maxsize=16)
@@ -154,7 +158,8 @@ def crossover_apply(parents_a: np.ndarray, parents_b: np.ndarray,
     # are the genome's length too).
     length = positions.size
     all_cuts = np.full((len(cuts), len(segments) + 1), length, dtype=positions.dtype)
-    all_cuts[:, :-1] = np.where(crossing[:, None], np.clip(cuts, 0, length), length)
+    all_cuts[:, :-1] = np.where(crossing[:, None],
+                                np.minimum(np.maximum(cuts, 0), length), length)
     take_b = positions >= all_cuts[:, segment_of]
     if parents_a.dtype == np.uint8 and parents_b.dtype == np.uint8:
         # The bits that differ, where b's are taken: flipping them swaps a's for b's.

@@ -15,6 +15,9 @@ MULTIPLIER_2 = 0x94D049BB133111EB
 
 
 _MASK64 = (1 << 64) - 1
+_GAMMA, _MULTIPLIER_1, _MULTIPLIER_2 = (np.uint64(GAMMA), np.uint64(MULTIPLIER_1),
+                                        np.uint64(MULTIPLIER_2))
+_27, _30, _31 = np.uint64(27), np.uint64(30), np.uint64(31)
 
 
 def mix64_int(x: int) -> int:
@@ -28,8 +31,16 @@ def mix64_int(x: int) -> int:
 def mix64(x: npt.ArrayLike) -> np.ndarray:
     """Return splitmix64's output for states x - GAMMA: finaliser(x + GAMMA), over uint64."""
     z: np.ndarray = np.asarray(x, dtype=np.uint64)
-    with np.errstate(over='ignore'):
-        z = z + np.uint64(GAMMA)
-        z = (z ^ (z >> np.uint64(30))) * np.uint64(MULTIPLIER_1)
-        z = (z ^ (z >> np.uint64(27))) * np.uint64(MULTIPLIER_2)
-    return z ^ (z >> np.uint64(31))
+    if z.ndim == 0:  # numpy warns of a scalar's overflow, never of an array's
+        with np.errstate(over='ignore'):
+            z = z + _GAMMA
+            z = (z ^ (z >> _30)) * _MULTIPLIER_1
+            z = (z ^ (z >> _27)) * _MULTIPLIER_2
+        return z ^ (z >> _31)
+    z = z + _GAMMA  # a new array, mixed in place from here on
+    z ^= z >> _30
+    z *= _MULTIPLIER_1
+    z ^= z >> _27
+    z *= _MULTIPLIER_2
+    z ^= z >> _31
+    return z
