@@ -112,6 +112,54 @@ def _place_values(width):
     return values
 
 
+class _PackedFields:
+    """
+    Where decode finds its numbers in a genome packed 8 bits a byte, for one layout.
+
+    Numbers in the order decode reads them: the headings, the ranges, the rule
+    gaits, then each pair rule's three 4-bit fields. Each is read from the 3
+    bytes that hold it: (b0 << 16 | b1 << 8 | b2) >> shift, masked to its width.
+    """
+
+    def __init__(self, layout: GenomeLayout) -> None:
+        groups = [(layout.heading_slice.start, layout.heading_bits, NUM_SENSORS),
+                  (layout.range_slice.start, layout.range_bits, len(LIGHT_SENSORS)),
+                  (layout.gait_slice.start, layout.gait_bits, NUM_RULES)]
+        groups += [(layout.pair_slice.start + rule * layout.pair_rule_bits + 1, 4, 3)
+                   for rule in range(layout.pair_rules)]
+        starts, widths = [], []
+        for start, width, count in groups:
+            starts += [start + k * width for k in range(count)]
+            widths += [width] * count
+        # Only numbers of at most 17 bits lie within 3 bytes wherever they start.
+        self.usable = max(widths) <= 17 and min(widths) >= 1 \
+            and (layout.pair_rules == 0 or layout.pair_rule_bits == 13)
+        first = np.array(starts) // 8
+        self.windows = first[None, :] + np.arange(3)[:, None]  # (3, numbers) byte indices
+        self.shifts = 24 - np.array(widths) - np.array(starts) % 8
+        self.masks = (1 << np.array(widths, dtype=np.int64)) - 1
+        self.packed_bytes = (layout.length + 7) // 8 + 2  # two bytes past the last read
+        self.splits = np.cumsum([NUM_SENSORS, len(LIGHT_SENSORS), NUM_RULES])
+
+    def read(self, genomes: np.ndarray) -> list[np.ndarray]:
+        """Return [headings, ranges, gaits, pair fields] of 0/1 genomes, as int64."""
+        packed = np.zeros((len(genomes), self.packed_bytes), dtype=np.uint8)
+        packed[:, :-2] = np.packbits(genomes, axis=1)
+        window = packed[:, self.windows].astype(np.int64)  # (n, 3, numbers)
+        codes = window[:, 0] << 16
+        codes |= window[:, 1] << 8
+        codes |= window[:, 2]
+        codes >>= self.shifts
+        codes &= self.masks
+        # Each part in its own C-ordered array, as _to_int gives it.
+        return [np.ascontiguousarray(part) for part in np.split(codes, self.splits, axis=1)]
+
+
+@functools.lru_cache(maxsize=16)
+def _packed_fields(layout: GenomeLayout) -> _PackedFields:
+    return _PackedFields(layout)
+
+
 def _to_bits(values, width):
     values = np.asarray(values, dtype=np.int64)
     bits = (values[..., None] >> np.arange(width - 1, -1, -1)) & 1
@@ -124,24 +172,34 @@ def decode(genomes: npt.ArrayLike, layout: GenomeLayout = GenomeLayout()) -> Des
     if genomes.ndim != 2 or genomes.shape[1] != layout.length:
         raise ValueError(f'genomes must have shape (P, {layout.length}), not {genomes.shape}')
     n = len(genomes)
+    packed = _packed_fields(layout)
+    if n and packed.usable and (genomes.dtype == np.bool_ or (
+            genomes.dtype == np.uint8 and genomes.max() <= 1)):
+        # 0/1 genomes (the GA's): every number read at once from the packed bits, the
+        # same integers _to_int makes field by field.
+        heading, ranged, gait, paired = packed.read(genomes)
+    else:
+        heading = _to_int(genomes[:, layout.heading_slice], layout.heading_bits)
+        ranged = _to_int(genomes[:, layout.range_slice], layout.range_bits)
+        gait = _to_int(genomes[:, layout.gait_slice], layout.gait_bits)
+        paired = None
     ranges = np.zeros((n, NUM_SENSORS))
-    ranges[:, LIGHT_SENSORS] = layout.range_cm(
-        _to_int(genomes[:, layout.range_slice], layout.range_bits))
+    ranges[:, LIGHT_SENSORS] = layout.range_cm(ranged)
     if layout.pair_rules:
         pairs = genomes[:, layout.pair_slice].reshape(n, layout.pair_rules,
                                                        layout.pair_rule_bits)
         on = pairs[:, :, 0].astype(bool)
-        fields = _to_int(pairs[:, :, 1:].reshape(n, -1), 4).reshape(n, layout.pair_rules, 3)
+        fields = (_to_int(pairs[:, :, 1:].reshape(n, -1), 4) if paired is None
+                  else paired).reshape(n, layout.pair_rules, 3)
         pair_rules = np.stack([np.where(on, fields[:, :, 0] % NUM_SENSORS, -1),
                                fields[:, :, 1] % NUM_SENSORS, fields[:, :, 2]], axis=2)
     else:  # what the lines above make of no pair rules
         pair_rules = np.zeros((n, 0, 3), dtype=np.int64)
     return DesignBatch(
         enabled=genomes[:, layout.enabled_slice].astype(bool),
-        heading_deg=layout.heading_deg(_to_int(genomes[:, layout.heading_slice],
-                                               layout.heading_bits)),
+        heading_deg=layout.heading_deg(heading),
         range_cm=ranges,
-        rule_gait=_to_int(genomes[:, layout.gait_slice], layout.gait_bits),
+        rule_gait=gait,
         pair_rules=pair_rules)
 
 
