@@ -66,9 +66,8 @@ def trial_seeds(run_seed: int, generation: int, individuals: npt.ArrayLike,
     ind = np.asarray(individuals, dtype=np.uint64)[:, None]
     trial = np.arange(trials, dtype=np.uint64)[None, :]
     # The scalar steps on Python integers: the same 64-bit arithmetic, far cheaper.
-    h = mix64_int(mix64_int(run_seed & _MASK64) ^ (generation & _MASK64))
-    h = mix64(np.uint64(h) ^ ind)
-    return mix64(h ^ trial)
+    run_generation = mix64_int(mix64_int(run_seed & _MASK64) ^ (generation & _MASK64))
+    return mix64(mix64(np.uint64(run_generation) ^ ind) ^ trial)
 
 
 def generation_rng(run_seed: int, generation: int) -> np.random.Generator:

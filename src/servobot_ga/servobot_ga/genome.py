@@ -186,8 +186,8 @@ def decode(genomes: npt.ArrayLike, layout: GenomeLayout = GenomeLayout()) -> Des
     ranges = np.zeros((n, NUM_SENSORS))
     ranges[:, LIGHT_SENSORS] = layout.range_cm(ranged)
     if layout.pair_rules:
-        pairs = genomes[:, layout.pair_slice].reshape(n, layout.pair_rules,
-                                                       layout.pair_rule_bits)
+        pairs = genomes[:, layout.pair_slice].reshape(
+            n, layout.pair_rules, layout.pair_rule_bits)
         on = pairs[:, :, 0].astype(bool)
         fields = (_to_int(pairs[:, :, 1:].reshape(n, -1), 4) if paired is None
                   else paired).reshape(n, layout.pair_rules, 3)

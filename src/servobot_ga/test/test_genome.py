@@ -96,6 +96,20 @@ def test_pair_rules_extend_the_genome():
     assert layout.rule_mask()[212:].all()
 
 
+@pytest.mark.parametrize('pair_rules', [0, 3])
+def test_decode_reads_0_1_genomes_at_once_as_it_reads_any_genome_field_by_field(pair_rules):
+    # uint8 or bool 0/1 genomes are read from their packed bits; other genomes (int64
+    # here) field by field: both must give the same designs, array for array.
+    layout = GenomeLayout(pair_rules=pair_rules)
+    genomes = np.random.default_rng(9).integers(0, 2, (70, layout.length), dtype=np.uint8)
+    by_field = decode(genomes.astype(np.int64), layout)
+    for packed in (decode(genomes, layout), decode(genomes.astype(bool), layout)):
+        for name in ('enabled', 'heading_deg', 'range_cm', 'rule_gait', 'pair_rules'):
+            got, want = getattr(packed, name), getattr(by_field, name)
+            assert got.dtype == want.dtype and got.flags.c_contiguous == want.flags.c_contiguous
+            np.testing.assert_array_equal(got, want)
+
+
 def test_encode_clips_ranges_to_the_32_choices_and_gives_bits():
     genome = np.zeros((2, 212), dtype=np.uint8)
     designs = decode(genome)

@@ -283,3 +283,56 @@ def test_a_generations_arena_and_seeds_made_ahead_equal_those_made_in_time():
         np.testing.assert_array_equal(a.scenario.arena.obstacles, b.scenario.arena.obstacles)
         assert a.scenario.arena.name == b.scenario.arena.name
     assert not np.array_equal(made_ahead[0].seeds, made_ahead[1].seeds)  # per environment
+
+
+def _cuts_drawn_segment_by_segment(pairs, segments, rng):
+    """Draw crossover's numbers the plain way: one rng.integers per segment."""
+    crossing = rng.random(pairs)
+    cuts = np.empty((pairs, len(segments)), dtype=np.int64)
+    for index, (start, stop) in enumerate(segments):
+        cuts[:, index] = rng.integers(start + 1, stop, size=pairs) if stop - start > 1 \
+            else stop
+    return crossing, cuts
+
+
+@pytest.mark.parametrize('pending', [None, 12345, 0])
+@pytest.mark.parametrize('pairs', [128, 7, 1, 0])
+def test_crossover_draws_are_those_of_one_draw_per_segment(pending, pairs):
+    # crossover_draws makes all cuts in one draw; the numbers and the generator's state
+    # after them must be those of the plain per-segment draws, also with a 32-bit half
+    # pending in the generator and when that half is one Lemire's method rejects
+    # (0 for the 11 cut points of the first set): then it draws segment by segment.
+    from servobot_ga.operators import crossover_draws
+    segments = GenomeLayout(pair_rules=2).segments() + [(300, 301), (301, 303)]
+    plain, fast = np.random.default_rng(11), np.random.default_rng(11)
+    if pending is not None:
+        state = plain.bit_generator.state
+        state['has_uint32'], state['uinteger'] = 1, pending
+        plain.bit_generator.state = fast.bit_generator.state = state
+    for _ in range(3):
+        expected = _cuts_drawn_segment_by_segment(pairs, segments, plain)
+        drawn = crossover_draws(pairs, segments, fast)
+        for got, want in zip(drawn, expected):
+            assert got.dtype == want.dtype and got.flags.c_contiguous
+            np.testing.assert_array_equal(got, want)
+        assert fast.bit_generator.state == plain.bit_generator.state
+
+
+def test_crossover_of_any_byte_values_takes_each_parents_bytes_whole():
+    # The uint8 children are made by swapping the bits that differ; for bytes beyond 0/1
+    # and for other dtypes they must still be np.where's choice between the parents.
+    from servobot_ga.operators import crossover_apply, crossover_draws
+    rng = np.random.default_rng(12)
+    segments = [(0, 12), (12, 13), (13, 15), (15, 40), (45, 60)]
+    crossing, cuts = crossover_draws(40, segments, rng)
+    crossing = crossing < 0.6
+    for dtype, top in ((np.uint8, 256), (np.int64, 7)):
+        a, b = (rng.integers(0, top, (40, 62)).astype(dtype) for _ in range(2))
+        take_b = np.zeros((40, 62), dtype=bool)
+        for index, (start, stop) in enumerate(segments):
+            take_b[:, start:stop] = (np.arange(start, stop) >= cuts[:, index:index + 1]) \
+                & crossing[:, None]
+        child_a, child_b = crossover_apply(a, b, segments, crossing, cuts)
+        assert child_a.dtype == dtype
+        np.testing.assert_array_equal(child_a, np.where(take_b, b, a))
+        np.testing.assert_array_equal(child_b, np.where(take_b, a, b))
