@@ -87,8 +87,8 @@ def crossover_draws(pairs: int, segments: list[tuple[int, int]],
     the results), made in one draw: numpy bounds an int64 of a range below 2**32 by
     Lemire's method on the generator's 32-bit outputs, so the block of all those
     outputs, scaled per segment, gives the same cuts and leaves the generator in the
-    same state, unless a 32-bit output is rejected (about once in 10**5
-    generations); then the cuts are drawn anew segment by segment.
+    same state, unless a 32-bit output is rejected (for the paper's layout, once in
+    some 2 million breedings); then the cuts are drawn anew segment by segment.
     """
     crossing = rng.random(pairs)
     plan = _cut_plan(tuple(segments))
