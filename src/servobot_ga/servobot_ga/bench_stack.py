@@ -45,13 +45,16 @@ def _measure(args, argv, slowdowns=()):
                   f'{totals.generation_time_s:.2f} s of generation time = '
                   f'{totals.steps_per_s() / 1e6:.3f} M/s; the kernel alone on one core, '
                   f'same run in this process: {single / 1e6:.3f} M/s', flush=True)
-            # With workers = cores the run's CPU seconds fit in cores x its wall time, so
-            # the efficiency is at most the kernel's seconds (in process, the same work)
-            # over all the CPU seconds the distributed run took.
-            print(f'CPU bound: the kernel alone needs {local.evaluator.compute_time_s:.2f} s '
-                  f'of the {runs.cpu_s:.2f} s of CPU the distributed run used: an '
-                  f'efficiency of at most {local.evaluator.compute_time_s / runs.cpu_s:.3f} '
-                  'with workers = cores', flush=True)
+            if not slowdowns:
+                # With workers = cores the run's CPU seconds fit in cores x its wall time,
+                # so the efficiency is at most the kernel's seconds (in process, on the same
+                # work) over all the CPU seconds of the distributed run. (A slowed worker
+                # idles, so bench_unequal has no such bound.)
+                kernel_s = local.evaluator.compute_time_s
+                print(f'CPU bound: the kernel alone needs {kernel_s:.2f} s of the '
+                      f'{runs.cpu_s:.2f} s of CPU the distributed run used, a share of '
+                      f'{kernel_s / runs.cpu_s:.3f}: with workers = cores the efficiency '
+                      'cannot pass about that', flush=True)
             rates.append((totals.steps_per_s(), single))
     print(f'statistics identical to the in-process run in every repeat: {same}')
     return rates, same
