@@ -9,6 +9,7 @@ Dispatcher spins the executor while the workers' answers come in.
 
 from __future__ import annotations
 
+import concurrent.futures
 import math
 import pathlib
 import sys
@@ -70,6 +71,8 @@ class Coordinator(Node):
         run_name = run_folder_name(p, self.scenario.arena.name)
         self.run_name = run_name
         self.folder = RunFolder(pathlib.Path(p['output_dir']).expanduser() / run_name)
+        self.plotter = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix='plot')
+        self.plotting: concurrent.futures.Future | None = None
         self.folder.create(p['resume'], p)
         self.ga = GeneticAlgorithm(self.settings, p['seed'], self.layout)
         if p['resume']:
@@ -172,7 +175,23 @@ class Coordinator(Node):
         if checkpoint:
             self.checkpoint()
         if generation % self.p['plot_every'] == 0 or last:
-            self.folder.write_plot(self.ga.logbook[:generation], self.run_name)
+            self._plot(self.ga.logbook[:generation], last)
+
+    def _plot(self, logbook, last):
+        # fitness.png takes matplotlib about 0.1 s, several generations' time: drawn in
+        # the plot thread, the generation loop collects its answers meanwhile. A plot due
+        # while the last one is being drawn is skipped; the last generation's is waited for.
+        drawing = self.plotting
+        if drawing is not None and (last or drawing.done()):
+            self.plotting = None
+            error = drawing.exception()
+            if error is not None:
+                self.get_logger().warning(f'fitness.png not written: {error!r}')
+        if self.plotting is None:
+            self.plotting = self.plotter.submit(self.folder.write_plot, logbook, self.run_name)
+        if last:
+            self.plotting.result()
+            self.plotting = None
 
     def validate(self) -> None:
         # The best distinct designs of the last evaluated generation, by their fitness.
@@ -227,6 +246,7 @@ class Coordinator(Node):
         self.folder.save_checkpoint(self.ga.state_dict())
 
     def close(self) -> None:
+        self.plotter.shutdown(wait=True)
         if self.local_workers is not None:
             self.local_workers.close()
             self.local_workers = None

@@ -222,3 +222,22 @@ def test_a_design_file_keeps_six_decimals_and_its_types(tmp_path):
     with pytest.raises(ConfigError) as error:
         read_back(mapping)
     assert error.value.value == '11 sensors'
+
+
+def test_a_design_file_has_the_text_of_yaml_safe_dump(tmp_path):
+    import yaml
+
+    from servobot_sim.bench_sim import random_designs
+    from servobot_sim.model.design import DESIGN_DUMPER, design_to_dict, save_design
+    assert yaml.__with_libyaml__ and DESIGN_DUMPER is yaml.CSafeDumper  # the wheels have it
+    metadata = {'run': 'central_mountain_seed1', 'generation': 12, 'fitness': 1234.5678901,
+                'fitness_pct': 80.125, 'trials_reached_target': 3, 'environment':
+                'params/environments/central_mountain.yaml', 'rule_priority': 'lowest',
+                'collision_response': 'slide', 'note': 'ünïcode, "quotes": and a: colon'}
+    designs = random_designs(np.random.default_rng(5), 20)
+    for index in range(20):
+        path = tmp_path / f'd{index}.yaml'
+        save_design(path, designs, index, metadata)
+        expected = yaml.safe_dump({'design': design_to_dict(designs, index),
+                                   'metadata': metadata}, sort_keys=False)
+        assert path.read_text() == expected

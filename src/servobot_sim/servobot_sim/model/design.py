@@ -117,6 +117,12 @@ def design_to_dict(batch: DesignBatch, index: int = 0) -> dict[str, Any]:
     return out
 
 
+# libyaml's emitter when PyYAML has it: the same text as yaml.safe_dump for a design
+# file (test_design.py), in a quarter of the time (a run writes its best design at every
+# progress line and checkpoint, while the workers compute).
+DESIGN_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+
+
 def save_design(path: str | pathlib.Path, batch: DesignBatch, index: int = 0,
                 metadata: Mapping[str, Any] | None = None) -> None:
     """Write one design as YAML (atomically), with optional metadata beside it."""
@@ -125,7 +131,7 @@ def save_design(path: str | pathlib.Path, batch: DesignBatch, index: int = 0,
     if metadata:
         document['metadata'] = dict(metadata)
     tmp = path.with_suffix(path.suffix + '.tmp')
-    tmp.write_text(yaml.safe_dump(document, sort_keys=False))
+    tmp.write_text(yaml.dump(document, Dumper=DESIGN_DUMPER, sort_keys=False))
     tmp.replace(path)
 
 
