@@ -1,6 +1,7 @@
 """Workers of another group, workers given too much work, stopped mid-batch or kept busy."""
 
 import dataclasses
+import re
 import signal
 import time
 
@@ -22,6 +23,11 @@ def test_worker_groups_keep_workers_apart(procs, tmp_path):
     assert coordinator.returncode == 0, text
     assert 'worker joined: /lab_a/group_worker/evaluate_designs' in text
     assert 'root_worker' not in text
+    # The run's end: its stack efficiency, against the kernel on its own last generation.
+    efficiency = re.search(r'stack efficiency (\d+\.\d\d): .* on 1 worker, against '
+                           r'(\d+\.\d\d) M/s of the kernel on one core \(the last generation '
+                           r'scored again in this process, best of 3\)', text)
+    assert efficiency and float(efficiency[1]) > 0 and float(efficiency[2]) > 0, text
 
 
 def _big_request(trials, max_steps):

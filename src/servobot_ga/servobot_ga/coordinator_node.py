@@ -85,8 +85,7 @@ class Coordinator(Node):
         self.stats_pub = self.create_publisher(GenerationStats, 'generation_stats', LATCHED)
         self.executor_ = SingleThreadedExecutor()
         self.executor_.add_node(self)
-        # The kernel's single-core figure, measured here before any worker starts.
-        self.kernel_rate = kernel_rate(self.scenario)
+        self.last_problem = None  # the latest generation's, for the kernel's figure at the end
         self.local_workers = LocalWorkers(p['local_workers'], str(self.folder.path), run_name) \
             if p['local_workers'] else None
         self.dispatcher = Dispatcher(
@@ -129,20 +128,26 @@ class Coordinator(Node):
 
     def _log_efficiency(self, totals):
         # As bench_stack: robot-steps per second of generation time over workers x the
-        # kernel's single-core rate. The first generation of this process waits for the
-        # workers to start (seconds, against milliseconds of work) and is left out.
+        # kernel's single-core rate, measured on the run's own kind of work (its last
+        # generation, scored again here once the workers are idle). The first generation
+        # of this process waits for the workers to start (seconds, against milliseconds
+        # of work) and is left out.
+        if self.last_problem is None:
+            return  # no generation run by this process
         counted, what = self.steady, 'the first generation of this process, which waits ' \
             'for the workers to start, left out'
         if not counted.generations:
             counted, what = totals, 'one generation only, worker start-up included'
+        problem = self.last_problem
+        single = kernel_rate(problem.designs, problem.seeds, problem.scenario)
         workers = max(1, len(self.dispatcher.helpers))
         rate = counted.steps_per_s()
         self.get_logger().info(
-            f'stack efficiency {rate / (workers * self.kernel_rate):.2f}: '
+            f'stack efficiency {rate / (workers * single):.2f}: '
             f'{rate / 1e6:.2f} M robot-steps/s of generation time over {counted.generations} '
             f'generations ({what}) on {workers} worker{"s" if workers != 1 else ""}, against '
-            f'{self.kernel_rate / 1e6:.2f} M/s of the kernel on one core (measured in this '
-            'process at start-up)')
+            f'{single / 1e6:.2f} M/s of the kernel on one core (the last generation scored '
+            'again in this process, best of 3)')
 
     def _after_generation(self, record, problem):
         # Runs while the workers compute the next generation. With workers = cores its
@@ -155,6 +160,7 @@ class Coordinator(Node):
         now = time.monotonic()
         report = checkpoint or now - self.last_progress >= self.p['progress_period_s']
         self._publish(record, problem, report)
+        self.last_problem = problem
         if self.first_done is None:
             # The rate counts from the end of the first generation, which waits for workers.
             self.first_done, self.first_generation = now, generation

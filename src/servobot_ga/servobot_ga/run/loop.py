@@ -23,7 +23,9 @@ from servobot_ga.generation import (FixedParts, generation_problems, GenerationP
                                     Result, tell_generation, upcoming_fixed_parts)
 
 if TYPE_CHECKING:
+    import numpy as np
     from servobot_sim.evaluate_designs.codec import Problem
+    from servobot_sim.model.design import DesignBatch
     from servobot_sim.model.evaluation import Scenario
 
     from servobot_ga.evolution import GeneticAlgorithm
@@ -140,23 +142,18 @@ def evolve(ga: GeneticAlgorithm, scenarios: Scenario | Sequence[Scenario], run_s
     return totals
 
 
-def kernel_rate(scenario: Scenario, designs: int = 64, repeats: int = 3) -> float:
+def kernel_rate(designs: DesignBatch, seeds: np.ndarray, scenario: Scenario,
+                repeats: int = 3) -> float:
     """
     Return the kernel's robot-steps per second on one core, in this process.
 
-    It scores a fixed batch (`designs` random designs, seed 0, as an initial
-    population decodes to) in the scenario `repeats` times and keeps the best:
-    the single-core figure a stack's efficiency is measured against.
+    It scores the batch (designs, seeds of shape (N, trials), scenario) `repeats`
+    times and keeps the best: the single-core figure a stack's efficiency is
+    measured against, on the stack's own kind of work.
     """
-    import numpy as np
-    from servobot_sim.bench_sim import random_designs
     from servobot_sim.model.evaluation import evaluate_designs
-    base = scenario.sensor_base
-    batch = random_designs(np.random.default_rng(0), designs, base.max_light_range_cm,
-                           base.light_range_choices)
-    seeds = np.arange(designs * scenario.trials, dtype=np.uint64).reshape(designs, -1)
     best = 0.0
     for _ in range(repeats):
-        result = evaluate_designs(batch, seeds, scenario)
+        result = evaluate_designs(designs, seeds, scenario)
         best = max(best, result.robot_steps / max(result.compute_time_s, 1e-9))
     return best
