@@ -10,19 +10,27 @@ the recorded CDR bytes, each topic with the QoS it was recorded with. Every
 MCAP chunk's CRC is checked first: a damaged chunk is reported (topic, time
 range, messages lost) and stops the player with exit code 2 unless
 skip_damaged is true, which plays the rest.
+
+Ctrl-C and SIGTERM only set a flag (ros_util.StopRequest), which the playing
+loop reads between messages: with rclpy's own handlers the context was shut
+down under a publish, and the second exception that the signal raised in
+Python could land inside the handling of the first (a traceback at exit).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
-from servobot_sim.ros_util import check_params_files, declare, reject_unknown_parameters
+from servobot_sim.ros_util import (check_params_files, declare, reject_unknown_parameters,
+                                   StopRequest)
 
 from servobot_bridge.bags.bag_files import BagError, check_bag, open_bag, read_messages
 from servobot_bridge.bags.ros_types import message_class, parse_assignments
@@ -99,10 +107,10 @@ class Player(Node):
                     _qos_of(connection))
         self.published = 0
 
-    def play(self) -> None:
-        """Publish every message at its time (scaled by rate); returns when done."""
+    def play(self, stopped: Callable[[], bool] = lambda: False) -> None:
+        """Publish every message at its time (scaled by rate); return when done or stopped()."""
         deadline = time.monotonic() + self.start_delay_s
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not stopped():
             if self.min_subscribers and all(
                     p.get_subscription_count() >= self.min_subscribers
                     for p in self.publishers_by_topic.values()):
@@ -120,12 +128,12 @@ class Player(Node):
                         first = timestamp
                     if self.rate > 0:
                         due = started + (timestamp - first) / 1e9 / self.rate
-                        delay = due - time.monotonic()
-                        if delay > 0:
-                            time.sleep(delay)
+                        _sleep_until(due, stopped)
+                    if stopped():
+                        return
                     self.publishers_by_topic[connection.topic].publish(bytes(data))
                     self.published += 1
-            if not self.loop:
+            if not self.loop or stopped():
                 break
         lost = sum(n or 0 for chunks in self.damaged for chunk in chunks
                    for n in chunk.lost.values())
@@ -133,18 +141,35 @@ class Player(Node):
                                + (f' ({lost} in damaged chunks skipped)' if lost else ''))
 
 
+def _sleep_until(due: float, stopped: Callable[[], bool]) -> None:
+    """Sleep until time.monotonic() reaches due, in short steps that look at stopped()."""
+    while not stopped():
+        left = due - time.monotonic()
+        if left <= 0:
+            return
+        time.sleep(min(left, 0.05))
+
+
 def main(args: list[str] | None = None) -> None:
     player = None
     code = 0
     try:
         check_params_files(sys.argv if args is None else args)
-        rclpy.init(args=args)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        stop = StopRequest()
+
+        def stopped() -> bool:
+            return stop.requested
+
         player = Player(args)
-        player.play()
+        player.play(stopped)
         # Give reliable subscribers time to receive the last messages before leaving.
-        time.sleep(player.linger_s)
+        _sleep_until(time.monotonic() + player.linger_s, stopped)
         if not player.exit_when_done:
-            rclpy.spin(player)
+            executor = SingleThreadedExecutor()
+            executor.add_node(player)
+            while not stopped():
+                executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, BagError) as error:
