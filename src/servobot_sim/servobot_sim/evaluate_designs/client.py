@@ -94,9 +94,11 @@ class _Generation:
     def __init__(self, problems, prepared=None):
         self.problems = problems
         # Each scenario's part of a request: made ahead by Dispatcher.prepare, else here.
-        prepared = prepared or {}
-        self.messages = [prepared[id(s)][1] if prepared.get(id(s), (None,))[0] is s
-                         else scenario_messages(s) for _, _, s in problems]
+        self.messages = []
+        for _, _, scenario in problems:
+            made, messages = (prepared or {}).get(id(scenario), (None, None))
+            self.messages.append(messages if made is scenario
+                                 else scenario_messages(scenario))
         self.fitness = [np.empty(len(d)) for d, _, _ in problems]
         self.success = [np.zeros(s.shape, dtype=bool) for _, s, _ in problems]
         self.owner = [np.full(len(d), None, dtype=object) for d, _, _ in problems]
