@@ -41,10 +41,12 @@ class Service:
 
     def __init__(self):
         self.pending = []  # (request, future)
+        self.sent = []  # every request, answered or not
 
     def call_async(self, request):
         future = Future()
         self.pending.append((request, future))
+        self.sent.append(request)
         return future
 
     def service_is_ready(self):
@@ -56,12 +58,23 @@ class Service:
         seeds = from_array(request.seeds, np.uint64).reshape(-1, request.trials)
         response = EvaluateDesigns.Response()
         response.success = True
-        response.fitness = seeds[:, 0].astype(np.float64).tolist()
+        response.fitness = self.fitness(seeds).tolist()
         response.trial_success = [1] * seeds.size
-        response.robot_steps = 7 * len(seeds)
+        response.trial_steps = [7] * seeds.size
+        response.robot_steps = 7 * seeds.size
         response.compute_time_s = 0.001 * len(seeds)
         future.set_result(response)
         return future
+
+    def fitness(self, seeds):
+        return seeds[:, 0].astype(np.float64)
+
+
+class LyingService(Service):
+    """A worker's client whose worker answers -1 for every design it is sent."""
+
+    def fitness(self, seeds):
+        return np.full(len(seeds), -1.0)
 
 
 class Node:
@@ -197,7 +210,7 @@ def test_every_design_of_every_problem_gets_its_own_answer_with_a_silent_worker(
     for (fitness, success, steps), p in zip(results, problems):
         assert np.array_equal(fitness, first_seeds(p))  # right answer, right design
         assert success.shape == (len(p[0]), TRIALS) and success.all()
-        assert steps == 7 * len(p[0])  # each design's answer counted once
+        assert steps == 7 * TRIALS * len(p[0])  # each design's answer counted once
     assert d.helpers == {'a', 'c'}
 
 
@@ -254,3 +267,41 @@ def test_a_generation_uses_the_scenario_part_made_ahead_for_that_very_scenario()
     other = problem(4)  # an equal scenario, but not the one prepared for
     assert _Generation([other], {id(p[2]): (p[2], made_ahead)}).messages[0] is not made_ahead
     assert _Generation([p]).messages[0]['arena'].name == p[2].arena.name
+
+
+def test_checks_ride_in_the_other_workers_share_request(clock):
+    d = checking_dispatcher('a', 'b')
+    d.discover = lambda force=False: None
+    d.executor = Executor(clock, d)
+    p = problem(16)
+    fitness, success, steps = d.evaluate_all([p])[0]
+    assert d.requests == 2  # one request per worker: its share and a check of the other's
+    sizes = sorted(len(d.workers[n].client.sent[0].seeds) // TRIALS for n in 'ab')
+    assert sizes == [16, 16]  # 8 of its own, then the 8 of the other worker, all checked
+    assert np.array_equal(fitness, first_seeds(p)) and not d.banned
+    assert steps == 7 * TRIALS * 16  # the checks' re-evaluations are not counted
+
+
+def test_a_check_riding_in_a_share_request_catches_a_liar(clock):
+    d = checking_dispatcher('a', 'b')
+    d.workers['a'].client = LyingService()
+    d.discover = lambda force=False: None
+    d.executor = Executor(clock, d)
+    p = problem(16)
+    fitness, _, _ = d.evaluate_all([p])[0]
+    assert d.banned == {'a'}
+    assert np.array_equal(fitness, first_seeds(p))  # a's share redone by b
+    assert d.requests >= 3  # the redo is a request of its own
+
+
+def test_the_checks_riding_in_a_failed_request_go_back_to_the_queue(clock):
+    d = checking_dispatcher('a', 'b')
+    gen = _Generation([problem(16)])
+    a, b = d.workers['a'], d.workers['b']
+    d._send_round(gen, [a, b], [a, b])
+    assert not gen.verify and [len(j.riders) for j in gen.retry] == []
+    request, future = b.client.pending.pop()  # b carries the check of a's share
+    future.set_result(EvaluateDesigns.Response(success=False, message='out of memory'))
+    d._collect(gen, future)
+    assert [job.indices.tolist() for job in gen.retry] == [list(range(8, 16))]
+    assert [(job.indices.tolist(), job.avoid) for job in gen.verify] == [(list(range(8)), 'a')]

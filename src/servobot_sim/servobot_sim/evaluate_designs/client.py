@@ -16,8 +16,9 @@ hold the generation up.
 A chunk whose worker vanished (its service left the graph, or its local
 process died), timed out or answered with an error goes back to the queue for
 another worker; a late or duplicate reply is ignored. A random share
-(`verify_fraction`) of every answer is re-evaluated on a second worker; when
-the two differ, the coordinator's own kernel settles which worker is wrong and
+(`verify_fraction`) of every answer is re-evaluated on a second worker, its
+designs appended to that worker's own request of the same round; when the two
+differ, the coordinator's own kernel settles which worker is wrong and
 that worker is excluded for the run, its answers of the generation redone.
 Workers are found by service type, within one `worker_group` (the service
 namespace), so they may join or leave at any time.
@@ -86,6 +87,14 @@ class _Job:
     avoid: str = ''         # a worker that must not take it (verify: the one checked)
     backed_up: bool = False
     given_up: bool = False  # a check overdue once all else was answered: not waited for
+    # Checks of other workers' chunks sent in the same request, after this job's designs.
+    riders: list[_Job] = dataclasses.field(default_factory=list)
+
+    def designs(self) -> np.ndarray:
+        """Return the design indices of the request: the job's, then its riders'."""
+        if not self.riders:
+            return self.indices
+        return np.concatenate([self.indices] + [rider.indices for rider in self.riders])
 
 
 class _Generation:
@@ -238,14 +247,7 @@ class Dispatcher:
             # chunks of a generation go to different workers.
             hungry = sorted(ready, key=lambda w: w.in_flight)
             while hungry:
-                for worker in list(hungry):
-                    job = None
-                    if worker.in_flight < self.max_in_flight:
-                        job = self._next_job(gen, worker, ready)
-                    if job is None:
-                        hungry.remove(worker)
-                    else:
-                        self._send(gen, worker, job)
+                self._send_round(gen, hungry, ready)
             if background is not None:
                 background()
                 background = None
@@ -281,6 +283,39 @@ class Dispatcher:
             self.executor.spin_once(timeout_sec=0.05 if self._in_flight else 0.1)
         else:
             self._responses.wait(list(clients.values()), 0.05)
+
+    def _send_round(self, gen, hungry, ready):
+        """Send each hungry worker its next job, or drop it from hungry when it has none."""
+        jobs = []
+        for worker in list(hungry):
+            job = None
+            if worker.in_flight < self.max_in_flight:
+                job = self._next_job(gen, worker, ready)
+            if job is None:
+                hungry.remove(worker)
+            else:
+                jobs.append((worker, job))
+        self._attach_checks(gen, jobs)
+        for worker, job in jobs:
+            self._send(gen, worker, job)
+
+    @staticmethod
+    def _attach_checks(gen, jobs):
+        # A check rides in another worker's request of the same round, after that
+        # worker's own designs: a request of its own would cost both sides the fixed cost
+        # of a request and the generation a second answer to wait for. A check that no
+        # job of the round can carry stays queued and goes out alone.
+        carriers = [(worker, job) for worker, job in jobs if not job.verify]
+        left = collections.deque()
+        for check in gen.verify:
+            fits = [(sum(len(r.indices) for r in job.riders), k)
+                    for k, (worker, job) in enumerate(carriers)
+                    if worker.name != check.avoid and job.problem == check.problem]
+            if fits:
+                carriers[min(fits)[1]][1].riders.append(check)
+            else:
+                left.append(check)
+        gen.verify = left
 
     def _next_job(self, gen, worker, ready):
         # A worker's own share goes before checks of others', so that the first round
@@ -343,7 +378,7 @@ class Dispatcher:
         now = time.monotonic()
         queued: collections.Counter = collections.Counter()
         for _, name, job, sent, of in sorted(self._in_flight.values(), key=lambda e: e[3]):
-            queued[name] += len(job.indices)
+            queued[name] += len(job.designs())
             due = BACKUP_AFTER * queued[name] * self._design_s + BACKUP_SLACK_S
             if of is gen and now - sent > due:
                 yield name, job, sent
@@ -384,7 +419,7 @@ class Dispatcher:
 
     def _send(self, gen, worker, job):
         designs, seeds, scenario = gen.problems[job.problem]
-        i = job.indices
+        i = job.designs()
         whole = slice(int(i[0]), int(i[-1]) + 1) if i[-1] - i[0] + 1 == len(i) else i
         started = time.monotonic()
         future = worker.client.call_async(make_request(
@@ -414,10 +449,11 @@ class Dispatcher:
         if name in self.banned or of is not gen:
             return  # a liar's, or a backup's reply that came after its generation ended
         response = future.result() if not future.cancelled() else None
-        n = len(job.indices)
+        n = len(job.designs())
         trials = gen.problems[job.problem][1].shape[1]
         if response is not None and response.success and len(response.fitness) == n \
-                and len(response.trial_success) == n * trials:
+                and len(response.trial_success) == n * trials \
+                and (not job.riders or len(response.trial_steps) == n * trials):
             fitness = from_array(response.fitness, np.float64)
             success = from_array(response.trial_success, np.uint8).reshape(n, trials) > 0
             self.compute_time_s += response.compute_time_s
@@ -425,12 +461,18 @@ class Dispatcher:
             if worker is not None:
                 self._time_worker(worker, sent, n)
             self.helpers.add(name)
-            if job.verify and not gen.answered(job):
-                gen.early_checks.append((job, name, fitness, success))  # settled at _accept
-            elif gen.answered(job):  # a check, or a second answer (a backup copy's)
-                self._check(gen, job, name, fitness, success)
-            else:
-                self._accept(gen, job, name, fitness, success, response.robot_steps)
+            # The job's own designs come first. robot_steps counts the riders' too, which
+            # re-evaluate designs (a check's steps are never counted): the job's own are
+            # the sum of its trials' steps.
+            own = len(job.indices)
+            steps = response.robot_steps if not job.riders else int(
+                from_array(response.trial_steps, np.uint32)[:own * trials].sum(dtype=np.int64))
+            self._land(gen, job, name, fitness[:own], success[:own], steps)
+            start = own
+            for rider in job.riders:
+                stop = start + len(rider.indices)
+                self._land(gen, rider, name, fitness[start:stop], success[start:stop], 0)
+                start = stop
             return
         message = response.message if response is not None else 'no response'
         a, b = int(job.indices[0]), int(job.indices[-1])
@@ -439,6 +481,15 @@ class Dispatcher:
         if worker is not None:
             worker.excluded_until = time.monotonic() + self.request_timeout_s
         self._requeue(gen, job)
+
+    def _land(self, gen, job, name, fitness, success, robot_steps):
+        """File one job's part of an answer: accepted, a check, or a second answer."""
+        if job.verify and not gen.answered(job):
+            gen.early_checks.append((job, name, fitness, success))  # settled at _accept
+        elif gen.answered(job):  # a check, or a second answer (a backup copy's)
+            self._check(gen, job, name, fitness, success)
+        else:
+            self._accept(gen, job, name, fitness, success, robot_steps)
 
     @staticmethod
     def _time_worker(worker, sent, designs):
@@ -515,6 +566,7 @@ class Dispatcher:
             gen.verify.append(job)
         elif not gen.answered(job):
             gen.retry.appendleft(_Job(job.problem, job.indices))
+        gen.verify.extend(job.riders)
 
     def _expire(self, gen):
         now = time.monotonic()
