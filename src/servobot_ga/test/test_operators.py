@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from servobot_sim.model.config import ConfigError
+from servobot_sim.model.splitmix import mix64_int
 
 from servobot_ga.evolution import GASettings, GeneticAlgorithm, trial_seeds
 from servobot_ga.genome import GenomeLayout
@@ -173,18 +174,11 @@ def test_bad_settings_name_the_field(field, value):
     assert error.value.field == field and error.value.value == value
 
 
-def splitmix64_finaliser(x):
-    """Return splitmix64's output function of one 64-bit integer, in plain Python."""
-    mask = (1 << 64) - 1
-    x = (x + 0x9E3779B97F4A7C15) & mask
-    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & mask
-    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & mask
-    return x ^ (x >> 31)
-
-
 def test_trial_seeds_are_splitmix64_hashes_of_their_inputs():
-    # The published algorithm, computed independently: seeds stay the same across versions.
-    mix = splitmix64_finaliser
+    # splitmix64 on Python integers (mix64_int, itself checked against the published
+    # algorithm written out in servobot_sim's test_splitmix.py): seeds stay the same
+    # across versions.
+    mix = mix64_int
     for run_seed, generation, individual, trial in ((1, 0, 0, 0), (7, 3, 255, 2),
                                                     (2**63 - 1, 511, 17, 1)):
         expected = mix(mix(mix(mix(run_seed) ^ generation) ^ individual) ^ trial)

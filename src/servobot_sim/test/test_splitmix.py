@@ -27,3 +27,12 @@ def test_mix64_of_arrays_scalars_and_integers_agree_without_overflow_warnings():
     assert [int(s) for s in scalars] == [mix64_int(v) for v in values[:5]] \
         == [_finaliser(value) for value in values[:5]]
     assert all(isinstance(s, np.uint64) for s in scalars)
+
+
+def test_mix64_gives_the_published_splitmix64_sequence_of_seed_0():
+    # The first three outputs of Vigna's splitmix64.c seeded with 0: the generator
+    # adds GAMMA to its state, then mixes (so output k is mix64 of k x GAMMA).
+    gamma = 0x9E3779B97F4A7C15
+    published = [0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4, 0x06C45D188009454F]
+    assert [mix64_int(k * gamma % 2**64) for k in range(3)] == published
+    assert [_finaliser(k * gamma % 2**64) for k in range(3)] == published
