@@ -22,6 +22,7 @@ import argparse
 from collections.abc import Sequence
 import dataclasses
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -131,6 +132,8 @@ class DistributedRuns:
         pids = [os.getpid()] + [p.pid for p in self.workers.processes]
         cpu = [0.0] * len(pids)
         requests, compute_s, send_s = d.requests, d.compute_time_s, d.send_time_s
+        d.spreads_s.clear()
+        d.shares.clear()
         for stop in range(args.segment, args.generations + args.segment, args.segment):
             stop = min(stop, args.generations)
             local.advance(stop)
@@ -146,6 +149,13 @@ class DistributedRuns:
               f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms, in this process '
               f'{local.evaluator.compute_time_s / g * 1e3:.1f} ms; building and sending a '
               f'request: {(d.send_time_s - send_s) / max(self.requests, 1) * 1e3:.2f} ms')
+        if d.spreads_s:
+            names = sorted({name for share in d.shares for name in share})
+            designs = ', '.join(
+                f'{name.split("/")[-2]} {statistics.median(s.get(name, 0) for s in d.shares):g}'
+                for name in names)
+            print(f'answers of a generation: {statistics.median(d.spreads_s) * 1e3:.2f} ms from '
+                  f'the first to the last (median); designs per worker (median): {designs}')
         return local, remote
 
 

@@ -4,14 +4,14 @@ Spreading a generation over the EvaluateDesigns workers on the ROS domain.
 The generation loop calls `Dispatcher.evaluate_all` outside any callback; it
 issues call_async to the workers and spins the node's executor until every
 design has an answer. Each worker's share of a generation is fixed by its speed
-(designs / workers x its speed over the mean, in `batches_per_worker` requests,
-default 1, as every request costs both sides CPU beyond the kernel; a lone
-worker gets a generation in one request), a worker keeps up to `max_in_flight`
-requests queued, and a worker that runs dry while another's chunk is overdue (in
-flight for several times what it should take) takes a copy of it (MapReduce's
-backup tasks): whichever
-answer comes first counts, so a worker that died or hangs silently does not
-hold the generation up.
+and its latency, so that all answers are due at once (from its answers: kernel
+seconds per design, and the seconds beyond the kernel), in `batches_per_worker`
+requests, default 1, as every request costs both sides CPU beyond the kernel; a
+lone worker gets a generation in one request. A worker keeps up to
+`max_in_flight` requests queued, and a worker that runs dry while another's
+chunk is overdue (in flight for several times what it should take) takes a
+copy of it (MapReduce's backup tasks): whichever answer comes first counts, so
+a worker that died or hangs silently does not hold the generation up.
 
 A chunk whose worker vanished (its service left the graph, or its local
 process died), timed out or answered with an error goes back to the queue for
@@ -72,10 +72,13 @@ class _Worker:
         self.client = client
         self.in_flight = 0
         self.excluded_until = 0.0
-        # Seconds a design takes this worker, from its answers' spacing (a moving
-        # average); None until it answered. Its compute_time_s would not show a worker
-        # slowed by its machine's other load, nor the benchmarks' `slowdown`.
+        # Kernel seconds a design takes this worker (its answers' compute_time_s, which
+        # a machine's other load lengthens too, per design) and the seconds an answer
+        # takes beyond its kernel (the request's way there, its parse, the reply):
+        # moving averages, None until it answered. Its share of a generation makes all
+        # workers' answers due at once: latency_s + designs x design_s.
         self.design_s = None
+        self.latency_s = None
         self.last_answer = 0.0
 
 
@@ -118,6 +121,7 @@ class _Generation:
         # Checks answered before the answer they check: (job, worker, fitness, success).
         self.early_checks: list[tuple] = []
         self.notes = []
+        self.answer_times: list[float] = []  # when each accepted answer came
 
     def left_to_cut(self) -> int:
         p, i = self.cursor
@@ -166,6 +170,10 @@ class Dispatcher:
         self.compute_time_s = 0.0
         self.requests = 0
         self.send_time_s = 0.0  # building and sending requests, in this process (s)
+        # Per generation, for the benchmarks: the time from its first accepted answer to
+        # its last (s), and the designs each worker answered.
+        self.spreads_s: collections.deque[float] = collections.deque(maxlen=100_000)
+        self.shares: collections.deque[dict[str, int]] = collections.deque(maxlen=100_000)
         self._design_s = 0.01  # seconds a design takes a worker (moving average)
         self.notes = []
         self._last_discovery = -1e9
@@ -265,6 +273,10 @@ class Dispatcher:
                 self._collect(gen, future)
             self._expire(gen)
         self.notes = gen.notes
+        if len(gen.answer_times) > 1:
+            self.spreads_s.append(max(gen.answer_times) - min(gen.answer_times))
+        self.shares.append({name: sum(len(job.indices) for job, _ in jobs)
+                            for name, jobs in gen.accepted.items()})
         results = []
         for p, (_, seeds, _) in enumerate(problems):
             steps = sum(s for jobs in gen.accepted.values() for job, s in jobs
@@ -398,24 +410,34 @@ class Dispatcher:
     def _cut(self, gen, worker, ready):
         p, start = gen.cursor
         n = len(gen.problems[p][0])
-        # Each worker's share of a problem is fixed by its speed: n / workers x its speed
-        # over the mean, in batches_per_worker requests. Every request costs both sides
-        # CPU beyond the kernel (about a millisecond), so the default is one request per
-        # worker and generation; a lone worker gets the problem whole.
-        parts = self.batches_per_worker * len(ready) if len(ready) > 1 else 1
-        share = math.ceil(n / parts * self._speed_share(worker, ready))
+        # Each worker's share of a problem is fixed by its speed and latency, in
+        # batches_per_worker requests. Every request costs both sides CPU beyond the
+        # kernel (about a millisecond), so the default is one request per worker and
+        # generation; a lone worker gets the problem whole.
+        parts = self.batches_per_worker if len(ready) > 1 else 1
+        share = math.ceil(self._share(worker, ready, n) / parts)
         stop = min(n, start + max(self.min_chunk_designs, share))
         gen.cursor = [p + 1, 0] if stop == n else [p, stop]
         return _Job(p, np.arange(start, stop))
 
     @staticmethod
-    def _speed_share(worker, ready):
-        """Return the worker's speed over the mean of the ready workers' (1 until known)."""
-        speeds = [1.0 / w.design_s for w in ready if w.design_s]
-        if worker.design_s is None or len(speeds) < 2:
-            return 1.0
-        relative = (1.0 / worker.design_s) / (sum(speeds) / len(speeds))
-        return min(4.0, max(0.25, relative))
+    def _share(worker, ready, n):
+        """
+        Return how many of a problem's n designs the worker should get (a real number).
+
+        The shares make every ready worker's answer due at the same time T:
+        latency_s + share x design_s = T for each, and the shares sum to n. A
+        share by speed alone would give a worker with a larger fixed part (a
+        longer way, a slower reply) an answer that comes last. Equal shares
+        until every ready worker has answered; each within 1/4 to 4 times n / workers.
+        """
+        equal = n / len(ready)
+        if len(ready) < 2 or any(w.design_s is None for w in ready):
+            return equal
+        due = (n + sum(w.latency_s / w.design_s for w in ready)) / \
+            sum(1.0 / w.design_s for w in ready)
+        share = (due - worker.latency_s) / worker.design_s
+        return min(4.0 * equal, max(equal / 4.0, share))
 
     def _send(self, gen, worker, job):
         designs, seeds, scenario = gen.problems[job.problem]
@@ -459,7 +481,7 @@ class Dispatcher:
             self.compute_time_s += response.compute_time_s
             self._design_s += 0.2 * (response.compute_time_s / n - self._design_s)
             if worker is not None:
-                self._time_worker(worker, sent, n)
+                self._time_worker(worker, sent, n, response.compute_time_s)
             self.helpers.add(name)
             # The job's own designs come first. robot_steps counts the riders' too, which
             # re-evaluate designs (a check's steps are never counted): the job's own are
@@ -492,13 +514,17 @@ class Dispatcher:
             self._accept(gen, job, name, fitness, success, robot_steps)
 
     @staticmethod
-    def _time_worker(worker, sent, designs):
+    def _time_worker(worker, sent, designs, compute_s):
         # A request queued behind another starts when that one is answered.
         now = time.monotonic()
-        design_s = (now - max(sent, worker.last_answer)) / designs
+        latency_s = max(0.0, now - max(sent, worker.last_answer) - compute_s)
+        design_s = max(compute_s, 1e-9) / designs
         worker.last_answer = now
-        worker.design_s = design_s if worker.design_s is None \
-            else worker.design_s + 0.3 * (design_s - worker.design_s)
+        if worker.design_s is None:
+            worker.design_s, worker.latency_s = design_s, latency_s
+        else:
+            worker.design_s += 0.3 * (design_s - worker.design_s)
+            worker.latency_s += 0.3 * (latency_s - worker.latency_s)
 
     def _accept(self, gen, job, name, fitness, success, robot_steps):
         p, i = job.problem, job.indices
@@ -506,6 +532,7 @@ class Dispatcher:
         gen.success[p][i] = success
         gen.owner[p][i] = name
         gen.accepted[name].append((job, int(robot_steps)))
+        gen.answer_times.append(time.monotonic())
         early, gen.early_checks = gen.early_checks, []
         for check in early:
             if gen.answered(check[0]):

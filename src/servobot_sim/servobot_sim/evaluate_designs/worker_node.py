@@ -112,8 +112,8 @@ class Worker(Node):
                         'empty: /<node>/evaluate_designs.')
         self.slowdown = declare(
             self, 'slowdown', 1.0, 'Benchmarks only: after each request, idle (slowdown - 1) '
-            'times its compute time, as a machine this many times slower would (1: full '
-            'speed).', lo=1.0, hi=100.0)
+            'times its compute time, and report slowdown times it, as a machine this many '
+            'times slower would (1: full speed).', lo=1.0, hi=100.0)
         namespace = group_namespace(group)
         name = f'{namespace}/{self.get_name()}/evaluate_designs' if namespace else SERVICE_NAME
         reject_unknown_parameters(self)  # before the seconds of warm-up
@@ -176,6 +176,7 @@ class Worker(Node):
                                 f'fitness {result.fitness[bad[0]]!r}', internal=True)
         if self.slowdown > 1.0:
             time.sleep((self.slowdown - 1.0) * result.compute_time_s)
+            result.compute_time_s *= self.slowdown  # what the slower machine would report
         self.window_steps += result.robot_steps
         self.window_compute_s += result.compute_time_s
         self.window_requests += 1
