@@ -5,6 +5,12 @@ The GA coordinator: evolves ServoBot designs, scoring each generation on workers
 
 The generation loop runs in `Coordinator.run`, outside any callback; the
 Dispatcher spins the executor while the workers' answers come in.
+
+Ctrl-C and SIGTERM only set a flag (ros_util.install_stop_request): rclpy's own
+handlers shut the context down at the signal, under whatever rcl call was
+running (a publish, a log line, a service call), which then failed with
+RCLError. The Dispatcher reads the flag between its waits (each at most 0.1 s)
+and raises ros_util.Stopped; main checkpoints the last finished generation.
 """
 
 from __future__ import annotations
@@ -16,8 +22,9 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from servobot_msgs.msg import GenerationStats
 from servobot_sim.cli import cli_error
 from servobot_sim.design_message import design_to_msg
@@ -26,7 +33,9 @@ from servobot_sim.evaluate_designs.local_workers import LocalWorkers
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.evaluation import load_scenario
 from servobot_sim.model.fitness import FitnessSettings
-from servobot_sim.ros_util import check_params_files, declare, LATCHED, reject_unknown_parameters
+from servobot_sim.ros_util import (check_params_files, check_stop, declare,
+                                   install_stop_request, LATCHED, reject_unknown_parameters,
+                                   stop_raising, Stopped)
 
 from servobot_ga.evolution import GASettings, GeneticAlgorithm
 from servobot_ga.genome import decode, GenomeLayout
@@ -122,8 +131,10 @@ class Coordinator(Node):
                         self.max_fitness, self._after_generation)
         log.info(f'finished in {time.monotonic() - self.started:.1f} s; best design in '
                  f'{self.folder.best_design}')
+        check_stop()
         self._log_efficiency(totals)
         if self.p['validation_top']:
+            check_stop()
             self.validate()
 
     def _log_efficiency(self, totals):
@@ -139,7 +150,8 @@ class Coordinator(Node):
         if not counted.generations:
             counted, what = totals, 'one generation only, worker start-up included'
         problem = self.last_problem
-        single = kernel_rate(problem.designs, problem.seeds, problem.scenario)
+        with stop_raising():  # computed here, with no rcl call under way
+            single = kernel_rate(problem.designs, problem.seeds, problem.scenario)
         workers = max(1, len(self.dispatcher.helpers))
         rate = counted.steps_per_s()
         self.get_logger().info(
@@ -204,10 +216,11 @@ class Coordinator(Node):
         genomes = self.ga.evaluated_population
         if genomes is None:
             return
-        index, result = validate_population(genomes, self.layout, self.scenario,
-                                            self.p['validation_top'],
-                                            self.p['validation_starts'], self.p['seed'],
-                                            self.ga.evaluated_fitness)
+        with stop_raising():  # computed here, with no rcl call under way
+            index, result = validate_population(genomes, self.layout, self.scenario,
+                                                self.p['validation_top'],
+                                                self.p['validation_starts'], self.p['seed'],
+                                                self.ga.evaluated_fitness)
         self.folder.write_validated_design(decode(genomes[index:index + 1], self.layout), {
             'run': self.run_name, 'reached': result.reached, 'starts': result.starts,
             'mean_steps': round(result.mean_steps, 2),
@@ -268,18 +281,20 @@ def interrupted(node: Coordinator | None) -> int:
 
 
 def main(args: list[str] | None = None) -> None:
+    # Before anything else, so that no signal is ever rclpy's or Python's KeyboardInterrupt.
+    install_stop_request()
     argv = sys.argv if args is None else args
     try:
         check_params_files(argv)
     except ConfigError as error:
         cli_error(error)
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node: Coordinator | None = None
     code = 0
     try:
         node = Coordinator()
         node.run()
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except Stopped:
         code = interrupted(node)
     except NoWorkersError as error:
         assert node is not None  # raised by node.run()
@@ -290,12 +305,6 @@ def main(args: list[str] | None = None) -> None:
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)
         code = 2
-    except Exception:
-        # Ctrl-C or SIGTERM shuts the context down; an rcl call under way can then fail
-        # with RCLError instead of ExternalShutdownException. That is an interruption.
-        if rclpy.ok():
-            raise
-        code = interrupted(node)
     finally:
         if node is not None:
             node.close()

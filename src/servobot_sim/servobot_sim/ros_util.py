@@ -6,7 +6,7 @@ import re
 import signal
 import sys
 import time
-from typing import Any, Callable, Sequence, TypeVar
+from typing import Any, Callable, Iterator, Sequence, TypeVar
 
 import rclpy
 from rclpy.context import Context
@@ -215,25 +215,88 @@ def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> 
 STOP_POLL_S = 0.1
 
 
+class Stopped(BaseException):
+    """
+    Ctrl-C or SIGTERM asked the process to stop: raised where a long loop looks (check_stop).
+
+    A BaseException, as KeyboardInterrupt is, so that no `except Exception` on
+    its way to the node's main takes a stop for an error.
+    """
+
+
 class StopRequest:
     """Ctrl-C and SIGTERM only set a flag, which the spin loop reads between callbacks."""
 
     def __init__(self):
         self.requested = False
+        self._raise_now = False
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, self._request)
 
     def _request(self, number, frame):
         self.requested = True
+        if self._raise_now:
+            self._raise_now = False
+            raise Stopped()
+
+    @contextlib.contextmanager
+    def raising(self) -> Iterator[None]:
+        """
+        Within the block a signal raises Stopped at once, wherever the main thread is.
+
+        Only for code that makes no rcl call: a blocking read (input()) or a
+        computation in this process, which would else finish before the flag is read.
+        """
+        if self.requested:
+            raise Stopped()
+        self._raise_now = True
+        try:
+            yield
+        finally:
+            self._raise_now = False
 
 
-# The StopRequest of spin_node's loop, once it has started.
+# The process's StopRequest, once install_stop_request (or spin_node) made it.
 _stop: StopRequest | None = None
 
 
+def install_stop_request() -> StopRequest:
+    """
+    Have Ctrl-C and SIGTERM only set a flag from now on; return it (stop_requested() reads it).
+
+    For a node's main that runs its own loop rather than spin_node: call it
+    before rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO), so
+    that no signal shuts the context down under an rcl call; the loop then
+    calls check_stop() between its steps and waits.
+    """
+    global _stop
+    _stop = StopRequest()
+    return _stop
+
+
 def stop_requested() -> bool:
-    """Whether Ctrl-C or SIGTERM asked spin_node to stop: a long callback looks, and ends."""
+    """Whether Ctrl-C or SIGTERM asked the process to stop: a long callback looks, and ends."""
     return _stop is not None and _stop.requested
+
+
+def check_stop() -> None:
+    """Raise Stopped when Ctrl-C or SIGTERM asked the process to stop."""
+    if stop_requested():
+        raise Stopped()
+
+
+@contextlib.contextmanager
+def stop_raising() -> Iterator[None]:
+    """
+    Within the block Ctrl-C or SIGTERM raises Stopped at once (StopRequest.raising).
+
+    Only around code that makes no rcl call. Without install_stop_request, a no-op.
+    """
+    if _stop is None:
+        yield
+        return
+    with _stop.raising():
+        yield
 
 
 class DirectService:
@@ -350,9 +413,8 @@ def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
         check_params_files(sys.argv if args is None else args)
     except ValueError as error:
         cli_error(error)
-    global _stop
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = _stop = StopRequest()
+    stop = install_stop_request()
     node = None
     try:
         node = factory()
@@ -369,7 +431,7 @@ def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
             if not answered or time.monotonic() - others_served >= STOP_POLL_S:
                 executor.spin_once(timeout_sec=0)
                 others_served = time.monotonic()
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except (KeyboardInterrupt, ExternalShutdownException, Stopped):
         pass
     except ValueError as error:
         cli_error(error)

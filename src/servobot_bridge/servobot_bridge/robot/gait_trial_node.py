@@ -21,6 +21,12 @@ Everything goes into a rosbag2 bag: every command sent, every sensor state
 received and one servobot_msgs/GaitTrial per trial (topic /gait_trial/trial);
 the trials are also written to `<bag_path>.csv` for fit_gaits. A trial that
 has finished is never lost: the bag and the CSV are complete after Ctrl-C.
+
+Ctrl-C and SIGTERM only set a flag (ros_util.install_stop_request), read
+between the trial loop's spins (each 0.02 s): rclpy's own handlers shut the
+context down under whatever rcl call was running (a publish in on_state, a log
+line), which then failed with RCLError. Waiting for your typing, where no rcl
+call runs, a signal ends the prompt at once.
 """
 
 from __future__ import annotations
@@ -32,15 +38,16 @@ import time
 from typing import Any
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.serialization import serialize_message
+from rclpy.signals import SignalHandlerOptions
 from servobot_msgs.msg import GaitCommand, GaitTrial, SensorState
 from servobot_sim.cli import cli_error
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.gaits import NUM_GAITS
-from servobot_sim.ros_util import declare, RELIABLE
+from servobot_sim.ros_util import (check_stop, declare, install_stop_request, RELIABLE,
+                                   stop_raising, Stopped)
 
 from servobot_bridge.bags.bag_files import BagError, BagWriter
 from servobot_bridge.robot.gait_fit import read_trials_csv, TRIAL_COLUMNS, write_trials_csv
@@ -144,6 +151,7 @@ class GaitTrialNode(Node):
     def spin_for(self, seconds: float, done: Callable[[], bool] = lambda: False) -> None:
         deadline = time.monotonic() + seconds
         while not done() and time.monotonic() < deadline:
+            check_stop()
             rclpy.spin_once(self, timeout_sec=0.02)
 
     def walk(self, gait: int) -> int:
@@ -177,8 +185,8 @@ class GaitTrialNode(Node):
             return (float(self.poses.x_cm[row]), float(self.poses.y_cm[row]),
                     float(self.poses.heading_deg[row]))
         while True:
-            text = input(f'gait {gait} trial {index}: end pose "x_cm y_cm heading_deg" of the '
-                         'robot\'s centre in the start\'s frame: ')
+            text = self.ask(f'gait {gait} trial {index}: end pose "x_cm y_cm heading_deg" of '
+                            'the robot\'s centre in the start\'s frame: ')
             try:
                 values = [float(v) for v in text.replace(',', ' ').split()]
                 if len(values) == 3 and all(math.isfinite(v) for v in values):
@@ -187,6 +195,11 @@ class GaitTrialNode(Node):
                 pass
             print(f'error: {text!r} is not three numbers (x_cm y_cm heading_deg)',
                   file=sys.stderr)
+
+    def ask(self, prompt: str) -> str:
+        """Return a line typed after prompt; Ctrl-C or SIGTERM meanwhile raises Stopped."""
+        with stop_raising():  # no rcl call runs while input() waits
+            return input(prompt)
 
     def save(self, gait: int, index: int, late: int,
              pose: tuple[float, ...] | None) -> None:
@@ -207,8 +220,8 @@ class GaitTrialNode(Node):
         for gait in self.gaits:
             for index in range(self.trials):
                 if interactive:
-                    input(f'gait {gait} trial {index}: put the robot at the marked start, '
-                          'facing the marked heading, and press Enter ')
+                    self.ask(f'gait {gait} trial {index}: put the robot at the marked start, '
+                             'facing the marked heading, and press Enter ')
                 self.get_logger().info(f'gait {gait} trial {index}: walking {self.cycles} '
                                        'cycles')
                 late = self.walk(gait)
@@ -226,12 +239,14 @@ class GaitTrialNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
+    # Before anything else, so that no signal is ever rclpy's or Python's KeyboardInterrupt.
+    install_stop_request()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = GaitTrialNode()
         node.run()
-    except (KeyboardInterrupt, ExternalShutdownException, EOFError):
+    except (Stopped, EOFError):
         pass
     except (ValueError, TrialError) as error:
         cli_error(error)

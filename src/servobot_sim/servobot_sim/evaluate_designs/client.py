@@ -21,6 +21,10 @@ the two differ, the coordinator's own kernel settles which worker is wrong and
 that worker is excluded for the run, its answers of the generation redone.
 Workers are found by service type, within one `worker_group` (the service
 namespace), so they may join or leave at any time.
+
+The waits (`evaluate_all`, `wait_for_workers`) look at `stopped()` (by default
+ros_util.stop_requested: Ctrl-C or SIGTERM, once the process installed its
+StopRequest) before every wait of at most 0.1 s, and raise ros_util.Stopped.
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from servobot_msgs.srv import EvaluateDesigns
 
 from servobot_sim.evaluate_designs.codec import from_array, make_request, scenario_messages
 from servobot_sim.evaluate_designs.worker_node import group_namespace, service_namespace
-from servobot_sim.ros_util import ResponseWaitSet
+from servobot_sim.ros_util import ResponseWaitSet, stop_requested, Stopped
 
 if TYPE_CHECKING:
     from servobot_sim.evaluate_designs.codec import Problem, Result
@@ -134,7 +138,7 @@ class Dispatcher:
                  batches_per_worker=1, max_in_flight=2, discovery_period_s=0.5,
                  min_chunk_designs=8, verify_fraction=0.0, worker_group='',
                  private_group=None, dead_services=None, seed=0, referee=None,
-                 direct_responses=True):
+                 direct_responses=True, stopped=stop_requested):
         self.node = node
         self.executor = executor
         self.request_timeout_s = request_timeout_s
@@ -151,6 +155,7 @@ class Dispatcher:
         self.dead_services = dead_services or (lambda: set())
         self.rng = np.random.default_rng(seed)
         self.referee = referee or _evaluate_here
+        self.stopped = stopped  # () -> bool: whether to stop waiting, raising Stopped
         self.workers = {}
         self.banned = set()  # lying or dead workers, never taken back during the run
         self.helpers = set()  # every worker that answered, for the efficiency figure
@@ -194,6 +199,7 @@ class Dispatcher:
         """Spin until `count` workers are ready (or timeout_s passes); return how many are."""
         deadline = time.monotonic() + timeout_s
         while len(self.ready_workers()) < count and time.monotonic() < deadline:
+            self._check_stop()
             self.discover(force=True)
             self.executor.spin_once(timeout_sec=0.1)
         return len(self.ready_workers())
@@ -223,6 +229,8 @@ class Dispatcher:
         self.discover(force=not self.ready_workers())
         idle_since = time.monotonic()
         while not gen.complete(self._in_flight):
+            # Before anything is sent, too: a stop between generations starts none.
+            self._check_stop()
             self.discover()
             ready = self.ready_workers()
             if ready or self._in_flight:
@@ -269,6 +277,10 @@ class Dispatcher:
                         if job.problem == p)
             results.append((gen.fitness[p], gen.success[p], steps))
         return results
+
+    def _check_stop(self):
+        if self.stopped():
+            raise Stopped()
 
     def _wait(self):
         """Wait for answers, and serve the node's other entities (parameters) now and then."""
