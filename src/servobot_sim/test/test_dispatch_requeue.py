@@ -1,5 +1,6 @@
 """
-How the dispatcher requeues, expires and backs up chunks, and where answers land.
+How the dispatcher requeues, expires and backs up chunks, where answers land, and how a stop
+(Ctrl-C, SIGTERM) ends its waits.
 
 No DDS: the Dispatcher's seams stand in for it. Its workers' clients return real
 rclpy futures (rclpy.task.Future needs no context) answered with real
@@ -23,6 +24,7 @@ from servobot_sim.evaluate_designs import client as client_module
 from servobot_sim.evaluate_designs.client import (
     _Generation, _Job, _Worker, BACKUP_AFTER, BACKUP_SLACK_S, Dispatcher)
 from servobot_sim.evaluate_designs.codec import from_array
+from servobot_sim.ros_util import Stopped
 
 TRIALS = 3
 TIMEOUT_S = 30.0
@@ -199,6 +201,63 @@ def test_every_design_of_every_problem_gets_its_own_answer_with_a_silent_worker(
         assert success.shape == (len(p[0]), TRIALS) and success.all()
         assert steps == 7 * len(p[0])  # each design's answer counted once
     assert d.helpers == {'a', 'c'}
+
+
+class StopAfter:
+    """A stop flag that turns on at the given spin of the executor (counted by spun())."""
+
+    def __init__(self, spins):
+        self.spins, self.spun_after_stop, self.on = spins, 0, False
+
+    def spun(self):
+        self.spun_after_stop += self.on
+        self.spins -= 1
+        self.on = self.on or self.spins <= 0
+
+    def __call__(self):
+        return self.on
+
+
+class CountingExecutor(Executor):
+    def __init__(self, clock, dispatcher, stop, silent=()):
+        super().__init__(clock, dispatcher, silent)
+        self.stop = stop
+
+    def spin_once(self, timeout_sec):
+        assert timeout_sec <= 0.1  # each wait short enough for a stop to be seen soon
+        self.stop.spun()
+        assert self.stop.spun_after_stop < 10, 'still waiting after the stop'  # not forever
+        super().spin_once(timeout_sec)
+
+
+def test_a_stop_mid_generation_ends_evaluate_all_before_its_next_wait(clock):
+    d = dispatcher('a', 'b')
+    d.discover = lambda force=False: None  # the workers above are the graph
+    d.stopped = stop = StopAfter(spins=3)
+    d.executor = CountingExecutor(clock, d, stop, silent={'a', 'b'})  # no answer ever comes
+    with pytest.raises(Stopped):
+        d.evaluate_all([problem(40)])
+    assert stop.spun_after_stop == 0 and d.requests == 2  # one request each, nothing after
+
+
+def test_a_stop_before_a_generation_sends_nothing_and_runs_no_background_work(clock):
+    d = dispatcher('a')
+    d.discover = lambda force=False: None  # the worker above is the graph
+    d.stopped = lambda: True
+    ran = []
+    with pytest.raises(Stopped):
+        d.evaluate_all([problem(8)], background=lambda: ran.append(1))
+    assert d.requests == 0 and not ran  # evolve runs the previous generation's work itself
+
+
+def test_a_stop_ends_the_wait_for_workers(clock):
+    d = dispatcher()
+    d.discover = lambda force=False: None  # no worker ever comes
+    d.stopped = stop = StopAfter(spins=5)
+    d.executor = CountingExecutor(clock, d, stop)
+    with pytest.raises(Stopped):
+        d.wait_for_workers(1, timeout_s=3600.0)
+    assert stop.spun_after_stop == 0
 
 
 def honest_referee(designs, seeds, scenario):

@@ -1,0 +1,58 @@
+"""Ctrl-C and SIGTERM under ros_util.install_stop_request: a flag, or Stopped where allowed."""
+
+import os
+import signal
+import time
+
+import pytest
+
+from servobot_sim import ros_util
+from servobot_sim.ros_util import (check_stop, install_stop_request, stop_raising,
+                                   stop_requested, Stopped)
+
+
+@pytest.fixture
+def stop(monkeypatch):
+    """A StopRequest of this test alone: the handlers and the module's flag restored after."""
+    saved = {number: signal.getsignal(number)
+             for number in (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)}
+    monkeypatch.setattr(ros_util, '_stop', None)
+    yield install_stop_request()
+    for number, handler in saved.items():
+        signal.signal(number, handler)
+
+
+@pytest.mark.parametrize('number', [signal.SIGINT, signal.SIGTERM], ids=['sigint', 'sigterm'])
+def test_a_signal_only_sets_the_flag_that_check_stop_raises(stop, number):
+    check_stop()  # no stop yet
+    os.kill(os.getpid(), number)
+    time.sleep(0.01)  # the handler runs here, and raises nothing
+    assert stop.requested and stop_requested()
+    with pytest.raises(Stopped):
+        check_stop()
+
+
+@pytest.mark.parametrize('number', [signal.SIGINT, signal.SIGTERM], ids=['sigint', 'sigterm'])
+def test_within_stop_raising_a_signal_ends_a_blocking_wait_at_once(stop, number):
+    # The signal comes 50 ms into the wait, from an alarm.
+    signal.signal(signal.SIGALRM, lambda *_: os.kill(os.getpid(), number))
+    started = time.monotonic()
+    with pytest.raises(Stopped):
+        with stop_raising():
+            signal.setitimer(signal.ITIMER_REAL, 0.05)
+            time.sleep(10)  # as input() waits for a line
+    assert time.monotonic() - started < 5
+    # Outside the block a signal is a flag again.
+    os.kill(os.getpid(), number)
+    time.sleep(0.01)
+    assert stop.requested
+
+
+def test_stop_raising_after_a_stop_raises_before_its_block(stop):
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(0.01)
+    ran = []
+    with pytest.raises(Stopped):
+        with stop_raising():
+            ran.append(1)
+    assert not ran
