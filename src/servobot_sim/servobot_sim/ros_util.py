@@ -225,7 +225,11 @@ class Stopped(BaseException):
 
 
 class StopRequest:
-    """Ctrl-C and SIGTERM only set a flag, which the spin loop reads between callbacks."""
+    """
+    Ctrl-C and SIGTERM only set a flag, which the spin loop reads between callbacks.
+
+    Within raising() they raise Stopped instead, where no rcl call can be under way.
+    """
 
     def __init__(self):
         self.requested = False
@@ -247,10 +251,10 @@ class StopRequest:
         Only for code that makes no rcl call: a blocking read (input()) or a
         computation in this process, which would else finish before the flag is read.
         """
-        if self.requested:
-            raise Stopped()
-        self._raise_now = True
+        self._raise_now = True  # first: a signal just before the look below still raises
         try:
+            if self.requested:
+                raise Stopped()
             yield
         finally:
             self._raise_now = False
