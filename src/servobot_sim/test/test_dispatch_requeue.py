@@ -1,6 +1,7 @@
 """
-How the dispatcher requeues, expires and backs up chunks, where answers land, and how a stop
-(Ctrl-C, SIGTERM) ends its waits.
+How the dispatcher requeues, expires and backs up chunks, where answers land, and stops.
+
+A stop (Ctrl-C, SIGTERM: ros_util.install_stop_request's flag) ends its waits.
 
 No DDS: the Dispatcher's seams stand in for it. Its workers' clients return real
 rclpy futures (rclpy.task.Future needs no context) answered with real

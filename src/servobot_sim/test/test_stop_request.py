@@ -13,7 +13,7 @@ from servobot_sim.ros_util import (check_stop, install_stop_request, stop_raisin
 
 @pytest.fixture
 def stop(monkeypatch):
-    """A StopRequest of this test alone: the handlers and the module's flag restored after."""
+    """Install a StopRequest for this test alone; restore the handlers and the flag after."""
     saved = {number: signal.getsignal(number)
              for number in (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)}
     monkeypatch.setattr(ros_util, '_stop', None)
