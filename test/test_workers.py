@@ -1,7 +1,6 @@
 """Workers of another group, workers given too much work, stopped mid-batch or kept busy."""
 
 import dataclasses
-import os
 import re
 import signal
 import time
@@ -100,11 +99,6 @@ def test_a_busy_worker_answers_its_parameter_services_and_logs(procs, ros_node):
         answers += 1
     assert asked.done(), f'no parameter reply while {answers} requests were answered'
     assert [v.double_value for v in asked.result().values] == [0.3]
-    # Every thread of the worker, its kernel thread and DDS's among them, runs under
-    # SCHED_BATCH (batch_policy, default true): a request never preempts a coordinator.
-    threads = os.listdir(f'/proc/{worker.pid}/task')
-    policies = {os.sched_getscheduler(int(thread)) for thread in threads}
-    assert len(threads) > 2 and policies == {os.SCHED_BATCH}
     wait_for(lambda: 'robot-steps/s while simulating' in log_text(worker), 10,
              'the throughput log line')
 

@@ -67,29 +67,6 @@ def default_worker_name() -> str:
     return f'worker_{host}_{os.getpid()}'
 
 
-def use_batch_policy() -> bool:
-    """
-    Put every thread of this process under SCHED_BATCH; return whether it could.
-
-    With workers = cores on the coordinator's machine, a request that wakes a
-    worker whose core is busy could preempt the coordinator in the middle of
-    sending the generation's next request, which then waited out a time slice
-    of the worker's kernel (milliseconds; the benchmarks' "building and sending
-    a request" shows it).
-    A SCHED_BATCH task does not preempt on wake-up, and is preempted by one
-    that wakes; it needs no privilege. Threads started later inherit it.
-    """
-    policy = getattr(os, 'SCHED_BATCH', None)
-    if policy is None:
-        return False
-    try:
-        for thread in os.listdir('/proc/self/task'):
-            os.sched_setscheduler(int(thread), policy, os.sched_param(0))
-    except OSError:  # not Linux, or a thread that ended meanwhile
-        return False
-    return True
-
-
 class KernelThread:
     """
     One long-lived daemon thread that runs the kernel, a call at a time.
@@ -137,17 +114,9 @@ class Worker(Node):
             self, 'slowdown', 1.0, 'Benchmarks only: after each request, idle (slowdown - 1) '
             'times its compute time, and report slowdown times it, as a machine this many '
             'times slower would (1: full speed).', lo=1.0, hi=100.0)
-        batch = declare(
-            self, 'batch_policy', True,
-            'Run under Linux\'s SCHED_BATCH policy: a request that wakes this worker never '
-            'preempts another process, so a coordinator on the same cores finishes sending '
-            'a generation\'s requests instead of waiting out a time slice; false: the '
-            'default policy.')
         namespace = group_namespace(group)
         name = f'{namespace}/{self.get_name()}/evaluate_designs' if namespace else SERVICE_NAME
         reject_unknown_parameters(self)  # before the seconds of warm-up
-        if batch:
-            use_batch_policy()  # before the kernel thread, which inherits it
         self.scenarios = ScenarioCache()
         self.kernel = KernelThread()
         self._warm_up()
