@@ -11,8 +11,8 @@ MCAP chunk's CRC is checked first: a damaged chunk is reported (topic, time
 range, messages lost) and stops the player with exit code 2 unless
 skip_damaged is true, which plays the rest.
 
-Ctrl-C and SIGTERM only set a flag (ros_util.StopRequest), which the playing
-loop reads between messages: with rclpy's own handlers the context was shut
+Ctrl-C and SIGTERM only set a flag (ros_util.install_stop_request), which the
+playing loop reads between messages: with rclpy's own handlers the context was shut
 down under a publish, and the second exception that the signal raised in
 Python could land inside the handling of the first (a traceback at exit).
 """
@@ -29,8 +29,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
-from servobot_sim.ros_util import (check_params_files, declare, reject_unknown_parameters,
-                                   StopRequest)
+from servobot_sim.ros_util import (check_params_files, declare, install_stop_request,
+                                   reject_unknown_parameters, stop_requested)
 
 from servobot_bridge.bags.bag_files import BagError, check_bag, open_bag, read_messages
 from servobot_bridge.bags.ros_types import message_class, parse_assignments
@@ -155,12 +155,9 @@ def main(args: list[str] | None = None) -> None:
     code = 0
     try:
         check_params_files(sys.argv if args is None else args)
+        install_stop_request()  # before rclpy.init, whose own handlers are then off
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        stop = StopRequest()
-
-        def stopped() -> bool:
-            return stop.requested
-
+        stopped = stop_requested
         player = Player(args)
         player.play(stopped)
         # Give reliable subscribers time to receive the last messages before leaving.
@@ -175,9 +172,6 @@ def main(args: list[str] | None = None) -> None:
     except (ValueError, BagError) as error:
         print(f'error: {error}', file=sys.stderr)
         code = 2
-    except Exception:
-        if rclpy.ok():  # else a signal shut the context down mid-call: a clean stop
-            raise
     finally:
         if player is not None:
             player.destroy_node()
