@@ -177,8 +177,8 @@ class Dispatcher:
         self.send_time_s = 0.0  # building and sending requests, in this process (s)
         # Per generation, for the benchmarks: the time from its first accepted answer to
         # its last (s), and the designs each worker answered.
-        self.spreads_s: collections.deque[float] = collections.deque(maxlen=100_000)
-        self.shares: collections.deque[dict[str, int]] = collections.deque(maxlen=100_000)
+        self.spreads_s: collections.deque[float] = collections.deque(maxlen=10_000)
+        self.shares: collections.deque[dict[str, int]] = collections.deque(maxlen=10_000)
         self._design_s = 0.01  # seconds a design takes a worker (moving average)
         self.notes = []
         self._last_discovery = -1e9
