@@ -4,7 +4,7 @@
 set -euo pipefail
 if [ "${1:-}" = --help ] || [ "${1:-}" = -h ]; then
   sed -n '2,3p' "$0" | sed 's/^# \{0,1\}//'
-  echo "Parameters: params/evolve.yaml; each one's description and range: src/servobot_ga/servobot_ga/run/parameters.py."
+  echo "Parameters: params/evolve.yaml; each one's default, range and description: install/servobot_ga/lib/servobot_ga/coordinator --help (after . scripts/env.sh)."
   echo "A second run needs another run_name (or resume:=true): a run folder is never overwritten."
   exit 0
 fi

@@ -9,8 +9,8 @@ import time
 import pytest
 import yaml
 
-from harness import (coordinator_command, log_text, new_domain_id, PARAMS, python, read_stats,
-                     ROOT, spin_until, wait_for, worker_command)
+from harness import (coordinator_command, executable, log_text, new_domain_id, PARAMS, python,
+                     read_stats, ROOT, spin_until, wait_for, worker_command)
 
 SMALL = dict(population_size=48, generations=8, checkpoint_every=2, request_timeout_s=3.0,
              environment_file=str(PARAMS / 'environments' / 'random_three.yaml'))
@@ -291,6 +291,19 @@ def test_an_existing_run_folder_is_not_overwritten(procs, tmp_path):
     assert process.wait(timeout=30) == 2
     assert 'already exists' in log_text(process)
     assert (run / 'stats.csv').read_text() == 'precious\n'
+
+
+def test_help_lists_every_parameter_and_starts_no_run(procs, tmp_path):
+    # The README's `coordinator --help`, from a folder where a run would write results/.
+    from servobot_ga.run.parameters import PARAMETERS
+    here = tmp_path / 'here'
+    here.mkdir()
+    process = procs.start('c', [executable('servobot_ga', 'coordinator'), '--help'], cwd=here)
+    assert process.wait(timeout=30) == 0
+    text = log_text(process)
+    assert text.startswith('usage: coordinator'), text
+    assert all(f'  {entry.name} (default ' in text for entry in PARAMETERS)
+    assert list(here.iterdir()) == [], 'a run was started'
 
 
 def test_an_unwritable_output_dir_is_one_line(procs):

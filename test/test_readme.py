@@ -21,6 +21,10 @@ BLOCKS = {
         'test/test_coordinator.py::test_one_run_writes_every_output',
         'test/test_coordinator.py::test_two_workers_give_the_same_stats_as_one',
     ],
+    'install/servobot_ga/lib/servobot_ga/coordinator --help    '
+    '# or: ros2 run servobot_ga coordinator --help': [
+        'test/test_coordinator.py::test_help_lists_every_parameter_and_starts_no_run',
+    ],
     '# on every lab machine (same ROS_DOMAIN_ID)': [
         'test/test_multihost.py::test_three_hosts_give_the_one_host_result',
     ],

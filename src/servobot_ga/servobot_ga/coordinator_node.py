@@ -41,7 +41,7 @@ from servobot_ga.evolution import GASettings, GeneticAlgorithm
 from servobot_ga.genome import decode, GenomeLayout
 from servobot_ga.run.folder import RunFolder
 from servobot_ga.run.loop import evolve, kernel_rate, RunTotals
-from servobot_ga.run.parameters import checked, PARAMETERS, run_folder_name
+from servobot_ga.run.parameters import checked, help_text, PARAMETERS, run_folder_name
 from servobot_ga.run.validation import validate_population
 
 
@@ -281,9 +281,12 @@ def interrupted(node: Coordinator | None) -> int:
 
 
 def main(args: list[str] | None = None) -> None:
+    argv = sys.argv if args is None else args
+    if {'-h', '--help'} & set(rclpy.utilities.remove_ros_args(argv)[1:]):
+        print(help_text())  # and start no run
+        sys.exit(0)
     # Before anything else, so that no signal is ever rclpy's or Python's KeyboardInterrupt.
     install_stop_request()
-    argv = sys.argv if args is None else args
     try:
         check_params_files(argv)
     except ConfigError as error:

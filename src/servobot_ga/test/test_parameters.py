@@ -6,7 +6,7 @@ import pytest
 from servobot_sim.model.config import ConfigError
 import yaml
 
-from servobot_ga.run.parameters import checked, PARAMETERS, run_folder_name
+from servobot_ga.run.parameters import checked, help_text, PARAMETERS, run_folder_name
 
 EVOLVE_YAML = pathlib.Path(__file__).resolve().parents[3] / 'params' / 'evolve.yaml'
 DEFAULTS = {entry.name: entry.default for entry in PARAMETERS}
@@ -51,3 +51,20 @@ def test_the_run_folder_is_named_after_the_environment_and_seed_unless_run_name_
         run_folder_name(dict(DEFAULTS, run_name='../elsewhere'), 'double_ridge')
     assert (error.value.field, error.value.value) == ('run_name', '../elsewhere')
     assert 'may hold only letters, digits, _ . -' in str(error.value)
+
+
+def test_help_names_every_parameter_with_its_default_range_and_words():
+    text = help_text()
+    lines = text.splitlines()
+    for entry in PARAMETERS:
+        heads = [line for line in lines if line.startswith(f'  {entry.name} (default ')]
+        assert len(heads) == 1, entry.name
+        assert f'(default {entry.default!r})' in heads[0]
+        if entry.lo is not None:
+            kind = int if isinstance(entry.default, int) else float
+            assert f' in [{kind(entry.lo)!r}, {kind(entry.hi)!r}]' in heads[0]
+        else:
+            assert ' in [' not in heads[0]
+    head = next(line for line in lines if line.startswith('  collision_response '))
+    assert head.endswith('one of slide, turn_in_place, reject')
+    assert ' '.join(text.split()).count(' '.join(PARAMETERS[0].description.split())) == 1

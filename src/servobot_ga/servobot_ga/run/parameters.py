@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import textwrap
 from typing import Any
 
 from servobot_sim.model.config import check_choice, ConfigError
@@ -84,9 +85,10 @@ PARAMETERS = (
     Parameter('no_worker_timeout_s', 60.0, 'With no worker for this long, checkpoint and '
               'exit (s).', 0.1, 86400.0),
     Parameter('batches_per_worker', 1, 'Requests per worker and generation: a worker\'s '
-              'share (designs / workers x its speed over the mean) is cut into this many; '
-              'every request costs both sides CPU beyond the kernel, so 1 unless a lab\'s '
-              'workers need finer balancing; a lone worker gets a generation in one.', 1, 1000),
+              'share (by its speed and latency, so that all answers are due at once) is cut '
+              'into this many; every request costs both sides CPU beyond the kernel, so 1 '
+              'unless a lab\'s workers need finer balancing; a lone worker gets a generation '
+              'in one.', 1, 1000),
     Parameter('min_chunk_designs', 8, 'Fewest designs in a request (many workers, small '
               'generations).', 1, 1000000),
     Parameter('verify_fraction', 0.02, 'Share of each generation\'s designs re-evaluated on '
@@ -134,3 +136,30 @@ def run_folder_name(values: dict[str, Any], environment: str) -> str:
     if not RUN_NAME.fullmatch(run_name):
         raise ConfigError(SOURCE, 'run_name', run_name, 'may hold only letters, digits, _ . -')
     return run_name
+
+
+def help_text() -> str:
+    """Return the coordinator's --help: how its settings are given, then every parameter."""
+    words = dict(CHOICES)
+    lines = ['usage: coordinator [--help] --ros-args [--params-file FILE] [-p NAME:=VALUE ...]',
+             '',
+             'Evolves ServoBot designs (the paper\'s GA), scoring each generation on '
+             'EvaluateDesigns workers.',
+             'Every setting is a ROS parameter; params/evolve.yaml holds the paper run\'s. '
+             'Parameters:', '']
+    for parameter in PARAMETERS:
+        line = f'  {parameter.name} (default {parameter.default!r})'
+        if parameter.lo is not None or parameter.hi is not None:
+            kind = int if isinstance(parameter.default, int) else float
+            line += (f' in [{_bound(parameter.lo, kind, "-inf")}, '
+                     f'{_bound(parameter.hi, kind, "inf")}]')
+        if parameter.name in words:
+            line += ': one of ' + ', '.join(words[parameter.name])
+        lines.append(line)
+        lines += textwrap.wrap(parameter.description, 88, initial_indent=' ' * 6,
+                               subsequent_indent=' ' * 6)
+    return '\n'.join(lines)
+
+
+def _bound(value: float | None, kind: type, missing: str) -> str:
+    return missing if value is None else repr(kind(value))
