@@ -218,6 +218,26 @@ def test_tools_help_describes_every_option_and_its_default(package, name):
     assert len(re.findall(r'\(default:\s', out)) >= 2, out
 
 
+@pytest.mark.parametrize('package, name', [
+    ('servobot_sim', 'worker'), ('servobot_sim', 'simulator'), ('servobot_sim', 'controller'),
+    ('servobot_bridge', 'bridge'), ('servobot_bridge', 'recorder'),
+    ('servobot_bridge', 'player')])
+def test_nodes_help_lists_each_parameter_and_its_range_and_starts_nothing(procs, package,
+                                                                          name):
+    # Exit 0 at once, not a node spinning until a signal (each one did before).
+    import re
+    process = procs.start(name, [executable(package, name), '--help'])
+    assert process.wait(timeout=60) == 0, log_text(process)
+    lines = [line for line in log_text(process).splitlines() if not line.startswith('[')]
+    assert lines[0].startswith(f'usage: {name} [--help] --ros-args'), lines
+    heads = [k for k, line in enumerate(lines) if re.fullmatch(r'  \w+ = .+', line)]
+    assert len(heads) >= 2, lines
+    for k in heads:  # each with its description on the next line
+        assert lines[k + 1].startswith(' ' * 6) and lines[k + 1].strip(), lines[k]
+    if name != 'controller':  # its two parameters are a file and a word
+        assert any(re.search(r' in \[[-0-9.e+]+, [-0-9.e+]+\]$', lines[k]) for k in heads)
+
+
 def drive_over_topics(ros_node, namespace, gaits, timeout_s=60):
     """Send one GaitCommand per SensorState of a lock-step simulator; return its Path poses."""
     from nav_msgs.msg import Path

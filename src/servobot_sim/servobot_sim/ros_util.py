@@ -2,9 +2,11 @@
 
 import contextlib
 import difflib
+import os
 import re
 import signal
 import sys
+import textwrap
 import time
 from typing import Any, Callable, Iterator, Sequence, TypeVar
 
@@ -35,6 +37,7 @@ RELIABLE = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
 
 # Declared by rclpy itself in every node.
 ALWAYS_ALLOWED = {'use_sim_time'}
+RCLPY_DECLARED = {'use_sim_time', 'start_type_description_service'}
 
 
 def declare(node: Node, name: str, default: Any, description: str, lo: float | None = None,
@@ -174,9 +177,31 @@ def _did_you_mean(name, candidates):
     return f'; did you mean {close[0]!r}?' if close else ''
 
 
+def parameter_help(node: Node, program: str) -> str:
+    """Return a node's --help: how its parameters are given, then each one's value and range."""
+    lines = [f'usage: {os.path.basename(program)} [--help] --ros-args [--params-file FILE] '
+             '[-p NAME:=VALUE ...]', '', 'Parameters (name = value with the arguments given, '
+             'range, description):', '']
+    for name in node._parameters:
+        if name in ALWAYS_ALLOWED or name in RCLPY_DECLARED:
+            continue
+        descriptor = node.describe_parameter(name)
+        line = f'  {name} = {node.get_parameter(name).value!r}'
+        ranges = list(descriptor.integer_range) or list(descriptor.floating_point_range)
+        if ranges:
+            line += f' in [{ranges[0].from_value!r}, {ranges[0].to_value!r}]'
+        lines.append(line)
+        lines += textwrap.wrap(descriptor.description, 88, initial_indent=' ' * 6,
+                               subsequent_indent=' ' * 6)
+    return '\n'.join(lines)
+
+
 def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> None:
     """
     Raise ValueError naming a parameter given to node that it does not declare.
+
+    With --help among the arguments (besides the ROS ones) it prints
+    parameter_help instead and exits with 0, before the node starts its work.
 
     Call it after the last declare(). Checks -p assignments and the sections of
     each --params-file that name this node; a params file with no section for
@@ -184,6 +209,9 @@ def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> 
     so its keys are not checked against this one's.
     """
     argv = sys.argv if args is None else args
+    if {'-h', '--help'} & set(rclpy.utilities.remove_ros_args(argv)[1:]):
+        print(parameter_help(node, argv[0]))
+        raise SystemExit(0)  # nothing started yet: a node calls this after its last declare
     declared = set(node._parameters) | ALWAYS_ALLOWED
     name = node.get_fully_qualified_name()
     shared = set()

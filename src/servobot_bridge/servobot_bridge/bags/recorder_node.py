@@ -31,8 +31,6 @@ class Recorder(Node):
         super().__init__('recorder')
         self.bag_path = declare(self, 'bag_path', '', 'Bag to create (must not exist).',
                                 read_only=True)
-        if not self.bag_path:
-            raise ValueError("node recorder: parameter 'bag_path' is required")
         self.wanted = [t if t.startswith('/') else '/' + t for t in declare(
             self, 'topics', DEFAULT_TOPICS, 'Topics to record.')]
         topic_types = declare(self, 'topic_types', [''],
@@ -52,6 +50,8 @@ class Recorder(Node):
         discovery_s = declare(self, 'discovery_period_s', 0.2,
                               'How often to look for the wanted topics (s).', lo=0.01, hi=60.0)
         reject_unknown_parameters(self)  # before the bag is created
+        if not self.bag_path:  # after: --help needs none
+            raise ValueError("node recorder: parameter 'bag_path' is required")
         try:
             self.bag = BagWriter(self.bag_path, storage, int(max_mb * 1e6), int(max_s * 1e9))
         except BagError as error:
