@@ -33,7 +33,7 @@ from servobot_sim.evaluate_designs.local_workers import LocalWorkers
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.evaluation import load_scenario
 from servobot_sim.model.fitness import FitnessSettings
-from servobot_sim.ros_util import (check_params_files, check_stop, declare,
+from servobot_sim.ros_util import (check_params_files, check_stop, declare, help_asked,
                                    install_stop_request, LATCHED, reject_unknown_parameters,
                                    stop_raising, Stopped)
 
@@ -282,7 +282,7 @@ def interrupted(node: Coordinator | None) -> int:
 
 def main(args: list[str] | None = None) -> None:
     argv = sys.argv if args is None else args
-    if {'-h', '--help'} & set(rclpy.utilities.remove_ros_args(argv)[1:]):
+    if help_asked(argv):
         print(help_text())  # and start no run
         sys.exit(0)
     # Before anything else, so that no signal is ever rclpy's or Python's KeyboardInterrupt.

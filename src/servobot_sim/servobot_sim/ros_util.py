@@ -177,6 +177,19 @@ def _did_you_mean(name, candidates):
     return f'; did you mean {close[0]!r}?' if close else ''
 
 
+def help_asked(argv: Sequence[str]) -> bool:
+    """
+    Whether -h or --help is among a command's own arguments (those before --ros-args).
+
+    Read from argv itself: rcl's own parsing of the ROS arguments would read the
+    params files too, and a malformed one would fail there with a traceback.
+    """
+    own = list(argv[1:])
+    if '--ros-args' in own:
+        own = own[:own.index('--ros-args')]
+    return '-h' in own or '--help' in own
+
+
 def parameter_help(node: Node, program: str) -> str:
     """Return a node's --help: how its parameters are given, then each one's value and range."""
     lines = [f'usage: {os.path.basename(program)} [--help] --ros-args [--params-file FILE] '
@@ -209,7 +222,7 @@ def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> 
     so its keys are not checked against this one's.
     """
     argv = sys.argv if args is None else args
-    if {'-h', '--help'} & set(rclpy.utilities.remove_ros_args(argv)[1:]):
+    if help_asked(argv):
         print(parameter_help(node, argv[0]))
         raise SystemExit(0)  # nothing started yet: a node calls this after its last declare
     declared = set(node._parameters) | ALWAYS_ALLOWED

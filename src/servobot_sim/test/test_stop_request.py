@@ -56,3 +56,11 @@ def test_stop_raising_after_a_stop_raises_before_its_block(stop):
         with stop_raising():
             ran.append(1)
     assert not ran
+
+
+def test_help_is_asked_only_among_the_commands_own_arguments():
+    from servobot_sim.ros_util import help_asked
+    assert help_asked(['worker', '--help']) and help_asked(['worker', '-h', '--ros-args'])
+    assert not help_asked(['worker', '--ros-args', '-p', 'a:=b', '--help'])
+    # A params file is never read here (rcl's parsing of a malformed one fails).
+    assert not help_asked(['coordinator', '--ros-args', '--params-file', '/nowhere.yaml'])
