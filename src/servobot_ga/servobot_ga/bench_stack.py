@@ -51,10 +51,14 @@ def _measure(args, argv, slowdowns=()):
                 # work) over all the CPU seconds of the distributed run. (A slowed worker
                 # idles, so bench_unequal has no such bound.)
                 kernel_s = local.evaluator.compute_time_s
-                print(f'CPU bound: the kernel alone needs {kernel_s:.2f} s of the '
-                      f'{runs.cpu_s:.2f} s of CPU the distributed run used, a share of '
-                      f'{kernel_s / runs.cpu_s:.3f}: with workers = cores the efficiency '
-                      'cannot pass about that', flush=True)
+                if runs.cpu_s > 0:
+                    print(f'CPU bound: the kernel alone needs {kernel_s:.2f} s of the '
+                          f'{runs.cpu_s:.2f} s of CPU the distributed run used, a share of '
+                          f'{kernel_s / runs.cpu_s:.3f}: with workers = cores the efficiency '
+                          'cannot pass about that', flush=True)
+                else:  # the processes' CPU time is counted in clock ticks (10 ms)
+                    print('CPU bound: the run was too short for its CPU time to be counted',
+                          flush=True)
             rates.append((totals.steps_per_s(), single))
     print(f'statistics identical to the in-process run in every repeat: {same}')
     return rates, same
