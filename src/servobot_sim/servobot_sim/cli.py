@@ -3,11 +3,14 @@ What the project's commands and child processes share.
 
 cli_error: the one way a command stops on bad input (one line, no traceback).
 die_with_parent: a child process that cannot outlive the process that started it.
+parameters_help: the --help of a node, whose settings are ROS parameters.
 """
 
+from collections.abc import Iterable, Sequence
 import ctypes
 import signal
 import sys
+import textwrap
 from typing import NoReturn
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -17,6 +20,18 @@ def cli_error(message: object, code: int = 2) -> NoReturn:
     """Print `error: MESSAGE` on stderr and exit with `code` (2: bad input)."""
     print(f'error: {message}', file=sys.stderr)
     sys.exit(code)
+
+
+def parameters_help(program: str, intro: Sequence[str],
+                    entries: Iterable[tuple[str, str]]) -> str:
+    """Return a node's --help: its usage, the intro lines, then each (head line, description)."""
+    lines = [f'usage: {program} [--help] --ros-args [--params-file FILE] [-p NAME:=VALUE ...]',
+             '', *intro, '']
+    for head, description in entries:
+        lines.append(f'  {head}')
+        lines += textwrap.wrap(description, 88, initial_indent=' ' * 6,
+                               subsequent_indent=' ' * 6)
+    return '\n'.join(lines)
 
 
 def die_with_parent() -> None:

@@ -6,7 +6,6 @@ import os
 import re
 import signal
 import sys
-import textwrap
 import time
 from typing import Any, Callable, Iterator, Sequence, TypeVar
 
@@ -22,7 +21,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.service import Service
 
-from servobot_sim.cli import cli_error
+from servobot_sim.cli import cli_error, parameters_help
 from servobot_sim.model.config import ConfigError, load_yaml
 
 # The project's QoS profiles, built once. LATCHED: the last message is kept for
@@ -37,7 +36,7 @@ RELIABLE = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
 
 # Declared by rclpy itself in every node.
 ALWAYS_ALLOWED = {'use_sim_time'}
-RCLPY_DECLARED = {'use_sim_time', 'start_type_description_service'}
+RCLPY_DECLARED = ALWAYS_ALLOWED | {'start_type_description_service'}
 
 
 def declare(node: Node, name: str, default: Any, description: str, lo: float | None = None,
@@ -192,21 +191,18 @@ def help_asked(argv: Sequence[str]) -> bool:
 
 def parameter_help(node: Node, program: str) -> str:
     """Return a node's --help: how its parameters are given, then each one's value and range."""
-    lines = [f'usage: {os.path.basename(program)} [--help] --ros-args [--params-file FILE] '
-             '[-p NAME:=VALUE ...]', '', 'Parameters (name = value with the arguments given, '
-             'range, description):', '']
+    entries = []
     for name in node._parameters:
-        if name in ALWAYS_ALLOWED or name in RCLPY_DECLARED:
+        if name in RCLPY_DECLARED:
             continue
         descriptor = node.describe_parameter(name)
-        line = f'  {name} = {node.get_parameter(name).value!r}'
+        head = f'{name} = {node.get_parameter(name).value!r}'
         ranges = list(descriptor.integer_range) or list(descriptor.floating_point_range)
         if ranges:
-            line += f' in [{ranges[0].from_value!r}, {ranges[0].to_value!r}]'
-        lines.append(line)
-        lines += textwrap.wrap(descriptor.description, 88, initial_indent=' ' * 6,
-                               subsequent_indent=' ' * 6)
-    return '\n'.join(lines)
+            head += f' in [{ranges[0].from_value!r}, {ranges[0].to_value!r}]'
+        entries.append((head, descriptor.description))
+    return parameters_help(os.path.basename(program), [
+        'Parameters (name = value with the arguments given, range, description):'], entries)
 
 
 def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> None:

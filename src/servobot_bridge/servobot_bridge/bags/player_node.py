@@ -157,15 +157,14 @@ def main(args: list[str] | None = None) -> None:
         check_params_files(sys.argv if args is None else args)
         install_stop_request()  # before rclpy.init, whose own handlers are then off
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        stopped = stop_requested
         player = Player(args)
-        player.play(stopped)
+        player.play(stop_requested)
         # Give reliable subscribers time to receive the last messages before leaving.
-        _sleep_until(time.monotonic() + player.linger_s, stopped)
+        _sleep_until(time.monotonic() + player.linger_s, stop_requested)
         if not player.exit_when_done:
             executor = SingleThreadedExecutor()
             executor.add_node(player)
-            while not stopped():
+            while not stop_requested():
                 executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import textwrap
 from typing import Any
 
+from servobot_sim.cli import parameters_help
 from servobot_sim.model.config import check_choice, ConfigError
 from servobot_sim.model.evaluation import COLLISION_RESPONSE
 from servobot_sim.model.fitness import RULE_PRIORITY, TRIAL_COMBINE
@@ -141,24 +141,21 @@ def run_folder_name(values: dict[str, Any], environment: str) -> str:
 def help_text() -> str:
     """Return the coordinator's --help: how its settings are given, then every parameter."""
     words = dict(CHOICES)
-    lines = ['usage: coordinator [--help] --ros-args [--params-file FILE] [-p NAME:=VALUE ...]',
-             '',
-             'Evolves ServoBot designs (the paper\'s GA), scoring each generation on '
-             'EvaluateDesigns workers.',
-             'Every setting is a ROS parameter; params/evolve.yaml holds the paper run\'s. '
-             'Parameters:', '']
+    entries = []
     for parameter in PARAMETERS:
-        line = f'  {parameter.name} (default {parameter.default!r})'
+        head = f'{parameter.name} (default {parameter.default!r})'
         if parameter.lo is not None or parameter.hi is not None:
             kind = int if isinstance(parameter.default, int) else float
-            line += (f' in [{_bound(parameter.lo, kind, "-inf")}, '
+            head += (f' in [{_bound(parameter.lo, kind, "-inf")}, '
                      f'{_bound(parameter.hi, kind, "inf")}]')
         if parameter.name in words:
-            line += ': one of ' + ', '.join(words[parameter.name])
-        lines.append(line)
-        lines += textwrap.wrap(parameter.description, 88, initial_indent=' ' * 6,
-                               subsequent_indent=' ' * 6)
-    return '\n'.join(lines)
+            head += ': one of ' + ', '.join(words[parameter.name])
+        entries.append((head, parameter.description))
+    return parameters_help('coordinator', [
+        'Evolves ServoBot designs (the paper\'s GA), scoring each generation on '
+        'EvaluateDesigns workers.',
+        'Every setting is a ROS parameter; params/evolve.yaml holds the paper run\'s. '
+        'Parameters:'], entries)
 
 
 def _bound(value: float | None, kind: type, missing: str) -> str:
