@@ -97,6 +97,10 @@ class _Job:
     # Checks of other workers' chunks sent in the same request, after this job's designs.
     riders: list[_Job] = dataclasses.field(default_factory=list)
 
+    def size(self) -> int:
+        """Return how many designs the request carries: the job's and its riders'."""
+        return len(self.indices) + sum(len(rider.indices) for rider in self.riders)
+
     def designs(self) -> np.ndarray:
         """Return the design indices of the request: the job's, then its riders'."""
         if not self.riders:
@@ -402,7 +406,7 @@ class Dispatcher:
         now = time.monotonic()
         queued: collections.Counter = collections.Counter()
         for _, name, job, sent, of in sorted(self._in_flight.values(), key=lambda e: e[3]):
-            queued[name] += len(job.designs())
+            queued[name] += job.size()
             due = BACKUP_AFTER * queued[name] * self._design_s + BACKUP_SLACK_S
             if of is gen and now - sent > due:
                 yield name, job, sent
@@ -483,7 +487,7 @@ class Dispatcher:
         if name in self.banned or of is not gen:
             return  # a liar's, or a backup's reply that came after its generation ended
         response = future.result() if not future.cancelled() else None
-        n = len(job.designs())
+        n = job.size()
         trials = gen.problems[job.problem][1].shape[1]
         if response is not None and response.success and len(response.fitness) == n \
                 and len(response.trial_success) == n * trials \
