@@ -221,14 +221,15 @@ def test_tools_help_describes_every_option_and_its_default(package, name):
 @pytest.mark.parametrize('package, name', [
     ('servobot_sim', 'worker'), ('servobot_sim', 'simulator'), ('servobot_sim', 'controller'),
     ('servobot_bridge', 'bridge'), ('servobot_bridge', 'recorder'),
-    ('servobot_bridge', 'player')])
+    ('servobot_bridge', 'player'), ('servobot_bridge', 'gait_trial')])
 def test_nodes_help_lists_each_parameter_and_its_range_and_starts_nothing(procs, package,
                                                                           name):
-    # Exit 0 at once, not a node spinning until a signal (each one did before).
+    # Exit 0 at once, not a node spinning until a signal (each one did before), and
+    # before it reads a file or logs a line (the simulator and the controller did both).
     import re
     process = procs.start(name, [executable(package, name), '--help'])
     assert process.wait(timeout=60) == 0, log_text(process)
-    lines = [line for line in log_text(process).splitlines() if not line.startswith('[')]
+    lines = log_text(process).splitlines()
     assert lines[0].startswith(f'usage: {name} [--help] --ros-args'), lines
     heads = [k for k, line in enumerate(lines) if re.fullmatch(r'  \w+ = .+', line)]
     assert len(heads) >= 2, lines

@@ -14,6 +14,14 @@ ten seconds each), so the two runs of a pair advance in turns, `--segment`
 generations at a time (each continues its own GA, so both are still one
 512-generation run), and the figure is the median pair's. The last line is
 `in_process_s=<n> distributed_s=<n> overhead_pct=<n>`, of the median pair.
+
+Before it, two `fixed cost` lines: what a generation costs over the workers
+beyond the same batch in this process when it has almost no kernel work (the
+population's designs at `max_steps` 1), back to back and after pauses as long
+as a generation's kernel: the part of a generation's cost that does not grow
+with its work (the Scaling section's o). It is not a floor for overhead_pct:
+a run builds a request's scenario part and writes its output while the
+workers compute, which these batches do not.
 """
 
 from __future__ import annotations
@@ -22,14 +30,16 @@ import argparse
 from collections.abc import Sequence
 import dataclasses
 import os
+import random
 import statistics
 import sys
 import tempfile
 import time
 
+import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from servobot_sim.bench_sim import tiny_scenario_and_designs
+from servobot_sim.bench_sim import random_designs, tiny_scenario_and_designs
 from servobot_sim.evaluate_designs.client import Dispatcher
 from servobot_sim.evaluate_designs.local_workers import LocalWorkers
 from servobot_sim.model.evaluation import load_scenario
@@ -158,6 +168,48 @@ class DistributedRuns:
                   f'the first to the last (median); designs per worker (median): {designs}')
         return local, remote
 
+    def fixed_cost(self, local: Segmented, count: int = 200) -> None:
+        """
+        Print what a generation costs over the workers beyond its kernel, when it has almost none.
+
+        The population's designs at max_steps 1, through the Dispatcher and in this
+        process, in pairs; the difference is the cost a generation pays whatever its
+        work. Measured back to back (the processes' caches and CPUs warm: the least it
+        can be) and after a pause as long as a generation's kernel in `local`, the
+        in-process run of a pair (the processes wait as in a run), each as a share
+        of `local`'s seconds per generation.
+        """
+        args = self.args
+        generation_s = local.seconds / args.generations
+        kernel_s = local.evaluator.compute_time_s / args.generations
+        rng = np.random.default_rng(args.seed)
+        scenario = dataclasses.replace(args.scenario, max_steps=1)
+        designs = random_designs(rng, args.population)
+        seeds = rng.integers(0, 2**63, (args.population, scenario.trials), dtype=np.uint64)
+        problem = [(designs, seeds, scenario)]
+        # The two sides of a pair in random order, so that neither always goes first.
+        pick = random.Random(args.seed)
+        for pause_s, when in ((0.0, 'back to back'),
+                              (kernel_s, f'after {kernel_s * 1e3:.1f} ms pauses')):
+            costs = []
+            for _ in range(count):
+                timings = {}
+                for side in sorted(('here', 'there'), key=lambda _: pick.random()):
+                    time.sleep(pause_s)
+                    started = time.perf_counter()
+                    if side == 'here':
+                        evaluate_in_process(designs, seeds, scenario)
+                    else:
+                        self.dispatcher.evaluate_all(problem)
+                    timings[side] = time.perf_counter() - started
+                costs.append(timings['there'] - timings['here'])
+            cost = statistics.median(costs)
+            print(f'fixed cost of a generation over the workers ({args.population} designs at '
+                  f'max_steps 1, {when}): {cost * 1e3:.2f} ms (median of {count}; quartiles '
+                  f'{np.percentile(costs, 25) * 1e3:.2f}-{np.percentile(costs, 75) * 1e3:.2f}), '
+                  f'{100 * cost / generation_s:.1f} % of a generation in this process',
+                  flush=True)
+
 
 def median_pair(pairs: Sequence[tuple]) -> tuple:
     """Return the pair (of tuples whose first entry is the figure) with the median figure."""
@@ -191,8 +243,9 @@ def main(argv: list[str] | None = None) -> None:
                   f'in process, {distributed_s:.2f} s over {args.workers} worker(s): '
                   f'{overhead:.1f} %, {runs.requests / args.generations:.1f} requests per '
                   f'generation, {per_request:.2f} ms of overhead per request', flush=True)
-            pairs.append((overhead, in_process_s, distributed_s))
-    overhead, in_process_s, distributed_s = median_pair(pairs)
+            pairs.append((overhead, in_process_s, distributed_s, local))
+        overhead, in_process_s, distributed_s, local = median_pair(pairs)
+        runs.fixed_cost(local)
     print(f'statistics identical to the in-process run in every pair: {same}')
     print(f'in_process_s={in_process_s:.2f} distributed_s={distributed_s:.2f} '
           f'overhead_pct={overhead:.1f}')

@@ -15,7 +15,7 @@ from servobot_sim.model.controller import ReactiveController
 from servobot_sim.model.design import load_design
 from servobot_sim.model.fitness import RULE_PRIORITY
 from servobot_sim.model.paths import resolve
-from servobot_sim.ros_util import declare, RELIABLE, spin_node
+from servobot_sim.ros_util import declare, RELIABLE, reject_unknown_parameters, spin_node
 
 
 class Controller(Node):
@@ -28,6 +28,7 @@ class Controller(Node):
         priority = declare(self, 'rule_priority', 'lowest_index',
                            'Which rule wins when several fire: lowest_index (tactile first) '
                            'or highest_index; must match the evolution\'s setting.')
+        reject_unknown_parameters(self)  # and --help, before the design is read
         check_choice(priority, RULE_PRIORITY, 'rule_priority', 'node controller')
         self.controller = ReactiveController(load_design(resolve(design_file)), priority)
         self.publisher = self.create_publisher(GaitCommand, 'gait_command', RELIABLE)

@@ -27,7 +27,8 @@ from servobot_sim.model.gaits import GAIT_INDEX, is_gait
 from servobot_sim.model.live import LiveRobot
 from servobot_sim.model.paths import resolve
 from servobot_sim.model.sensor_base import NUM_SENSORS
-from servobot_sim.ros_util import declare, LATCHED, RELIABLE, spin_node
+from servobot_sim.ros_util import (declare, LATCHED, RELIABLE, reject_unknown_parameters,
+                                   spin_node)
 
 
 class Simulator(Node):
@@ -75,6 +76,7 @@ class Simulator(Node):
         jitter_seed = declare(self, 'jitter_seed', -1,
                               'Seed for jittering obstacles as in one GA generation; -1 keeps '
                               'them where the environment file puts them.', lo=-1, hi=2**63 - 1)
+        reject_unknown_parameters(self)  # and --help, before any file is read
         scenario = load_scenario(p['environment_file'], p['gaits_file'], p['sensor_base_file'],
                                  max_steps=self.max_steps,
                                  collision_response=collision_response)

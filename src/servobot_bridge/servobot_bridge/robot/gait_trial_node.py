@@ -47,6 +47,7 @@ from servobot_sim.cli import cli_error
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.gaits import NUM_GAITS
 from servobot_sim.ros_util import (check_stop, declare, install_stop_request, RELIABLE,
+                                   reject_unknown_parameters,
                                    stop_raising, Stopped)
 
 from servobot_bridge.bags.bag_files import BagError, BagWriter
@@ -75,8 +76,6 @@ class GaitTrialNode(Node):
                               'so the end heading is unambiguous.', lo=1, hi=1000)
         self.bag_path = declare(self, 'bag_path', '', 'Bag to create (must not exist).',
                                 read_only=True)
-        if not self.bag_path:
-            raise ValueError("node gait_trial: parameter 'bag_path' is required")
         poses_csv = declare(self, 'poses_csv', '', 'End poses from this CSV (fit_gaits '
                             'format, one row per trial in order) instead of asking.')
         self.walk_only = declare(self, 'walk_only', False, 'Walk the trials without asking '
@@ -92,6 +91,9 @@ class GaitTrialNode(Node):
         self.frame_timeout_s = declare(self, 'frame_timeout_s', 5.0, 'No sensor state for '
                                        'this long during a trial is an error (s).',
                                        lo=0.1, hi=600.0)
+        reject_unknown_parameters(self)  # and --help, before bag_path is asked for
+        if not self.bag_path:
+            raise ValueError("node gait_trial: parameter 'bag_path' is required")
         self.poses = None
         if poses_csv:
             try:
