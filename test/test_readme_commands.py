@@ -195,6 +195,10 @@ def test_the_benchmarks_print_their_figure_on_the_last_line(procs, tmp_path):
             continue
         assert process.returncode == 0, output
         assert re.fullmatch(BENCH_LAST_LINES[name], output.strip().splitlines()[-1]), output
+        if name == 'bench_dispatch':  # the Scaling section's o, measured two ways
+            assert len(re.findall(r'^fixed cost of a generation over the workers .*: '
+                                  r'-?\d+\.\d\d ms .*, -?\d+\.\d % of a generation',
+                                  output, re.M)) == 2, output
     output = run_readme_line(procs, 'assess', assess)
     assert re.match(r'reached=\d+/100 mean_steps=', output.splitlines()[-1]), output
 
