@@ -12,7 +12,9 @@
 #   delay is delay_ms, as with netem. Both runs go through the hub (the plain one
 #   with delay 0), so that the difference is the delay's, not the hub's.
 # The last line is `plain_s=<n> delayed_s=<n> netem_overhead_pct=<n> method=<m>`: the
-# runs' generation time (the sum of stats.csv's wall_time_s) and the method.
+# runs' generation time (the sum of stats.csv's wall_time_s) and the method. The line
+# before it gives the median of the per-generation overheads (the runs breed the same
+# generations), which a few slow generations of either run do not move.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
@@ -141,6 +143,19 @@ delayed=$(run delayed)
 echo "$METHOD ${DELAY_MS} ms each way: $delayed s" >&2
 stop_hub
 grep -h 'stack efficiency' "$OUT/plain.log" "$OUT/delayed.log" | sed 's/^.*\]: //' >&2
+# Both runs breed the same generations (same seed), so generation g is the same work in
+# each: the median of the per-generation overheads is not moved by a few slow ones.
+python - "$OUT/plain/stats.csv" "$OUT/delayed/stats.csv" <<'EOF'
+import csv, statistics, sys
+plain, delayed = ([float(r['wall_time_s']) for r in csv.DictReader(open(path))]
+                  for path in sys.argv[1:3])
+extra = [100 * (d - p) / p for p, d in zip(plain, delayed)]
+low, _, high = statistics.quantiles(extra, n=4) if len(extra) > 1 else extra * 3
+print(f'per generation, delayed over plain: median {statistics.median(extra):.1f} %, '
+      f'quartiles {low:.1f} to {high:.1f} %, of {len(extra)} generations; plain '
+      f'{statistics.median(plain) * 1e3:.1f} ms a generation (median), delayed '
+      f'{statistics.median(delayed) * 1e3:.1f} ms')
+EOF
 python - "$plain" "$delayed" "$METHOD" <<'EOF'
 import sys
 plain, delayed = map(float, sys.argv[1:3])

@@ -30,7 +30,6 @@ import argparse
 from collections.abc import Sequence
 import dataclasses
 import os
-import random
 import statistics
 import sys
 import tempfile
@@ -174,10 +173,10 @@ class DistributedRuns:
 
         The population's designs at max_steps 1, through the Dispatcher and in this
         process, in pairs; the difference is the cost a generation pays whatever its
-        work. Measured back to back (the processes' caches and CPUs warm: the least it
-        can be) and after a pause as long as a generation's kernel in `local`, the
-        in-process run of a pair (the processes wait as in a run), each as a share
-        of `local`'s seconds per generation.
+        work. Measured back to back (the processes' caches and CPUs warm) and after
+        a pause as long as a generation's kernel in `local`, the in-process run of a
+        pair (the processes wait as in a run), each as a share of `local`'s seconds
+        per generation.
         """
         args = self.args
         generation_s = local.seconds / args.generations
@@ -187,14 +186,13 @@ class DistributedRuns:
         designs = random_designs(rng, args.population)
         seeds = rng.integers(0, 2**63, (args.population, scenario.trials), dtype=np.uint64)
         problem = [(designs, seeds, scenario)]
-        # The two sides of a pair in random order, so that neither always goes first.
-        pick = random.Random(args.seed)
         for pause_s, when in ((0.0, 'back to back'),
                               (kernel_s, f'after {kernel_s * 1e3:.1f} ms pauses')):
             costs = []
             for _ in range(count):
                 timings = {}
-                for side in sorted(('here', 'there'), key=lambda _: pick.random()):
+                # The two sides in random order, so that neither always goes first.
+                for side in ('here', 'there')[::rng.choice((1, -1))]:
                     time.sleep(pause_s)
                     started = time.perf_counter()
                     if side == 'here':
