@@ -156,6 +156,15 @@ def test_claim_ir_verdicts():
                                              ir_off_success=[0.3, 0.55, 0.6], ir_on=1))
     claim = claims.claim_ir(used)
     assert claim.verdict == claims.DIFFERS and 'single_left_ridge' in claim.evidence
+    # One run has no interval: a 40-point drop is no evidence either way, not a "holds"
+    one = {'central_mountain': arm('central_mountain', [0.9], ir_off_success=[0.5], ir_on=1),
+           'double_ridge': arm('double_ridge', [0.8, 0.7, 0.9])}
+    claim = claims.claim_ir(one)
+    assert claim.verdict == claims.NOT_TESTABLE and 'One run in central_mountain' \
+        in claim.evidence, claim.evidence
+    # ... unless another environment clearly uses IR
+    assert claims.claim_ir(dict(one, single_left_ridge=used['single_left_ridge'])).verdict \
+        == claims.DIFFERS
 
 
 def test_claim_success_verdicts():
@@ -170,6 +179,13 @@ def test_claim_success_verdicts():
     assert claims.claim_success(flat).verdict == claims.DIFFERS
     unknown = dict(base, double_ridge=arm('double_ridge', [0.8, 0.7], gen0_success=math.nan))
     assert claims.claim_success(unknown).verdict == claims.NOT_TESTABLE
+    # one run of an environment: its gain has no interval, so no verdict (it said "differs")
+    one = dict(base, central_mountain=arm('central_mountain', [0.9], gen0_success=0.0))
+    claim = claims.claim_success(one)
+    assert claim.verdict == claims.NOT_TESTABLE and 'One run in central_mountain' \
+        in claim.evidence, claim.evidence
+    assert claims.claim_success(dict(one, random_two=passable['random_two'])).verdict \
+        == claims.DIFFERS
 
 
 def test_claim_random_two_tolerance():

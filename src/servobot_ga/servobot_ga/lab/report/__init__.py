@@ -110,8 +110,9 @@ def write_report(experiment: Experiment, runs: Sequence[Run],
         protocol=experiment.protocol,
         run_counts_per_arm={name: getattr(experiment.protocol, RUN_COUNTS[name])
                             for name in RUN_COUNTS if name in records},
+        # of the arms planned (--experiments may choose a few): a cut is fewer runs of those
         protocol_counts={name: getattr(PROTOCOLS[experiment.args.protocol], RUN_COUNTS[name])
-                         for name in RUN_COUNTS},
+                         for name in RUN_COUNTS if name in counts},
         environments=[e for e in envs if e in base], collision_response=str(
             any_record.params.get('collision_response', 'reject')),
         base=base, tall=measured.get('tall', {}), pairs=measured.get('pairs', {}),

@@ -7,11 +7,13 @@ words are named here and printed in the report.
 """
 
 import dataclasses
+import math
 from typing import Dict, List, Sequence
 
 from servobot_ga.lab.report.analysis import (FORWARD_UV_MAJORITY, improvement_over_gen0, interval,
                                              knockout_effect, PAPER_BAND_PCT, RunMeasures,
                                              WALL_FOLLOWING_CONTACT)
+from servobot_ga.lab.report.intervals import Interval
 
 HOLDS, DIFFERS, NOT_TESTABLE = 'holds', 'differs', 'not testable'
 FAILED_SUCCESS = 0.10  # "failed to find the target": elites succeed from < 10 % of fresh starts
@@ -40,8 +42,21 @@ def _short(env: str) -> str:
     return ''.join(word[0].upper() for word in env.split('_'))
 
 
-def _verdict(results: Sequence[bool]) -> str:
-    return HOLDS if all(results) else DIFFERS
+def _verdict(results: Sequence[bool], unknown: Sequence[str] = ()) -> str:
+    """DIFFERS when a result is against the claim; else NOT_TESTABLE while any is unknown."""
+    if not all(results):
+        return DIFFERS
+    return NOT_TESTABLE if unknown else HOLDS
+
+
+def _no_interval(value: Interval) -> bool:
+    """Whether a difference has no interval (fewer than two runs), so no side is clear."""
+    return value.n < 2 or math.isnan(value.low)
+
+
+def _unknown_note(unknown: Sequence[str]) -> str:
+    return (f' One run in {", ".join(unknown)}: no interval, so no verdict there; the claim '
+            'needs at least two runs of each environment.' if unknown else '')
 
 
 def claim_success(base: Arms) -> Claim:
@@ -55,11 +70,14 @@ def claim_success(base: Arms) -> Claim:
             improvement_over_gen0(base[e]).n == 0 for e in others):
         return Claim(title, paper, NOT_TESTABLE,
                      'Needs Random Two, another environment and the generation-0 best.')
-    parts, results, short = [], [], []
+    parts, results, short, unknown = [], [], [], []
     for env in others:
         gain = improvement_over_gen0(base[env])
         evolved = gain.above(0.0)
-        results.append(evolved)
+        if _no_interval(gain):
+            unknown.append(env)
+        else:
+            results.append(evolved)
         short.append(f'{_short(env)} {interval(base[env], "success").text()} % '
                      f'(gain {gain.points()})')
         parts.append(f'{env} {interval(base[env], "gen0_success").text()} → '
@@ -75,9 +93,9 @@ def claim_success(base: Arms) -> Claim:
         f'[95 % CI] over runs, and the paired gain: {"; ".join(parts)}. Random Two: '
         f'{interval(base["random_two"], "gen0_success").text()} → {r2.text()} % '
         + ('(fails: below ' if failed else '(does not fail: not below ')
-        + f'{100 * FAILED_SUCCESS:.0f} %).')
+        + f'{100 * FAILED_SUCCESS:.0f} %).' + _unknown_note(unknown))
     summary = '; '.join(short + [f'{_short("random_two")} {r2.text()} %'])
-    return Claim(title, paper, _verdict(results), evidence, summary)
+    return Claim(title, paper, _verdict(results, unknown), evidence, summary)
 
 
 def claim_random_two(base: Arms) -> Claim:
@@ -137,20 +155,27 @@ def claim_ir(base: Arms) -> Claim:
              'the infra red stimulus was not used at all to successfully navigate to the '
              'target point."')
     title = 'No evolved agent uses IR'
-    parts, using, short = [], [], []
+    parts, using, short, unknown = [], [], [], []
     for env, runs in base.items():
         effect = knockout_effect(runs)
         on = sum(r.ir_on > 0 for r in runs)
-        if effect.below(0.0):
+        if _no_interval(effect):
+            unknown.append(env)
+        elif effect.below(0.0):
             using.append(env)
         short.append(f'{_short(env)} {effect.points()}')
         parts.append(f'{env} {effect.points()} ({on}/{len(runs)} elites with IR on)')
+    if using:
+        finding = f' Switching IR off clearly lowers success in {", ".join(using)}.'
+    elif len(unknown) == len(base):
+        finding = ''
+    else:
+        finding = (' In no environment' + (' with an interval' if unknown else '')
+                   + ' does switching IR off clearly lower success.')
     evidence = ('IR knock-out: fresh-start success with the IR sensors switched off minus '
                 'success as evolved, same starts, percentage points, mean [95 % CI] over '
-                f'runs: {"; ".join(parts)}. '
-                + (f'Switching IR off clearly lowers success in {", ".join(using)}.' if using
-                   else 'In no environment does switching IR off clearly lower success.'))
-    return Claim(title, paper, HOLDS if not using else DIFFERS, evidence,
+                f'runs: {"; ".join(parts)}.' + finding + _unknown_note(unknown))
+    return Claim(title, paper, _verdict([not using], unknown), evidence,
                  'IR off: ' + '; '.join(short))
 
 

@@ -75,9 +75,9 @@ def _cut(d: ReportData) -> str:
     if d.run_counts_per_arm == d.protocol_counts:
         return ''
     sizes = ', '.join(f'{name} {count}' for name, count in d.protocol_counts.items())
-    return (f' **This is less than the protocol defines** ({sizes}): only the runs that '
-            'finished in the time available are reported. `experiment --protocol '
-            f'{d.protocol_name}` runs the rest and keeps the finished ones.')
+    return (f' **This is less than the protocol defines** ({sizes}), as `--runs` asked. '
+            f'`experiment --protocol {d.protocol_name}` without it runs the rest and keeps '
+            'the finished ones.')
 
 
 def _header(d: ReportData) -> List[str]:
