@@ -136,3 +136,32 @@ def test_every_node_stops_cleanly(procs, tmp_path, recorded_bag, stop):
     finally:
         robot.close()
     assert not failures, '\n'.join(failures)
+
+
+def test_a_signal_while_a_node_starts_ends_it_quietly(procs, tmp_path, recorded_bag):
+    # A node's imports take a second or two: Ctrl-C in them was a KeyboardInterrupt
+    # traceback and exit code -2, SIGTERM -15 (now servobot_sim.cli.start_node). One node
+    # at a time, so that the first delay is past the interpreter's own start-up (about
+    # 0.15 s here, before any of the project's code runs); the delays then cover the
+    # imports, the node's construction and the first moments of its work.
+    robot = FakeRobot()
+    robot.start()
+    failures = []
+    try:
+        for attempt, delay_s in enumerate((0.5, 1.0, 1.6)):
+            stop = (signal.SIGINT, signal.SIGTERM)[attempt % 2]
+            for name, command in commands(tmp_path, robot.path, recorded_bag,
+                                          f'early_{attempt}').items():
+                process = procs.start(f'{name}_early_{attempt}', command)
+                time.sleep(delay_s)
+                process.send_signal(stop)
+                code = process.wait(timeout=20)
+                text = log_text(process)
+                bad = [word for word in FORBIDDEN + ('KeyboardInterrupt',) if word in text]
+                if code != 0 or bad:
+                    failures.append(f'{stop.name} after {delay_s} s: {name} exited {code}'
+                                    f'{", printed " + ", ".join(bad) if bad else ""}: '
+                                    f'{process.log_path}')
+    finally:
+        robot.close()
+    assert not failures, '\n'.join(failures)

@@ -25,14 +25,14 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'bridge = servobot_bridge.robot.bridge_node:main',
+            'bridge = servobot_bridge.node_commands:bridge',
             'bs2_emulator = servobot_bridge.robot.emulator.bs2_emulator:main',
             'mounting_sheet = servobot_bridge.robot.mounting_sheet:main',
-            'recorder = servobot_bridge.bags.recorder_node:main',
-            'player = servobot_bridge.bags.player_node:main',
+            'recorder = servobot_bridge.node_commands:recorder',
+            'player = servobot_bridge.node_commands:player',
             'bag_recover = servobot_bridge.bags.recover:recover_main',
             'bench_recorder = servobot_bridge.bags.bench_recorder:main',
-            'gait_trial = servobot_bridge.robot.gait_trial_node:main',
+            'gait_trial = servobot_bridge.node_commands:gait_trial',
             'fit_gaits = servobot_bridge.robot.fit_gaits:main',
             'calibrate_lights = servobot_bridge.robot.calibrate_lights:main',
             'bench_bridge = servobot_bridge.robot.bench_bridge:main',

@@ -24,7 +24,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'coordinator = servobot_ga.coordinator_node:main',
+            'coordinator = servobot_ga.node_commands:coordinator',
             'bench_dispatch = servobot_ga.bench_dispatch:main',
             'bench_stack = servobot_ga.bench_stack:main',
             'bench_unequal = servobot_ga.bench_stack:unequal_main',

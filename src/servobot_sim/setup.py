@@ -34,9 +34,9 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'worker = servobot_sim.evaluate_designs.worker_node:main',
-            'simulator = servobot_sim.simulator_node:main',
-            'controller = servobot_sim.controller_node:main',
+            'worker = servobot_sim.node_commands:worker',
+            'simulator = servobot_sim.node_commands:simulator',
+            'controller = servobot_sim.node_commands:controller',
             'bench_sim = servobot_sim.bench_sim:main',
             'plot_environments = servobot_sim.plotting:main',
             'make_arenas = servobot_sim.make_arenas:main',

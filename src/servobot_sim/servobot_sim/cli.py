@@ -4,10 +4,12 @@ What the project's commands and child processes share.
 cli_error: the one way a command stops on bad input (one line, no traceback).
 die_with_parent: a child process that cannot outlive the process that started it.
 parameters_help: the --help of a node, whose settings are ROS parameters.
+start_node: a node's command, whose start a signal ends quietly.
 """
 
 from collections.abc import Iterable, Sequence
 import ctypes
+import importlib
 import signal
 import sys
 import textwrap
@@ -43,3 +45,25 @@ def die_with_parent() -> None:
     """
     libc = ctypes.CDLL('libc.so.6', use_errno=True)
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _stopped_while_starting(signum: int, _frame: object) -> NoReturn:
+    print(f'{signal.Signals(signum).name} while starting: nothing was started',
+          file=sys.stderr)
+    raise SystemExit(0)
+
+
+def start_node(module: str) -> None:
+    """
+    Import a node's module and run its main(); a signal before main takes over ends quietly.
+
+    A node's imports (rclpy, numpy, numba, matplotlib) take a second or two, and
+    Ctrl-C or SIGTERM in them raised KeyboardInterrupt there, a traceback and
+    exit code 130 or -15. Until the node installs its own handling
+    (ros_util.install_stop_request, at the start of its main or in spin_node),
+    a signal now ends the process with one line and code 0, as a stop does
+    later: nothing had started.
+    """
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _stopped_while_starting)
+    importlib.import_module(module).main()
