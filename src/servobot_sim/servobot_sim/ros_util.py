@@ -176,17 +176,22 @@ def _did_you_mean(name, candidates):
     return f'; did you mean {close[0]!r}?' if close else ''
 
 
+HELP_FLAGS = ('-h', '--help')
+
+
 def help_asked(argv: Sequence[str]) -> bool:
     """
-    Whether -h or --help is among a command's own arguments (those before --ros-args).
+    Whether -h or --help is among a command's arguments, before --ros-args or after it.
 
     Read from argv itself: rcl's own parsing of the ROS arguments would read the
     params files too, and a malformed one would fail there with a traceback.
     """
-    own = list(argv[1:])
-    if '--ros-args' in own:
-        own = own[:own.index('--ros-args')]
-    return '-h' in own or '--help' in own
+    return any(arg in HELP_FLAGS for arg in argv[1:])
+
+
+def without_help(args: Sequence[str] | None) -> list[str]:
+    """Return args (None: sys.argv) without -h and --help, which rcl refuses among its own."""
+    return [arg for arg in (sys.argv if args is None else args) if arg not in HELP_FLAGS]
 
 
 def parameter_help(node: Node, program: str) -> str:
@@ -454,7 +459,8 @@ def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
         check_params_files(sys.argv if args is None else args)
     except ValueError as error:
         cli_error(error)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    # --help is answered once the node has declared its parameters (reject_unknown_parameters)
+    rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
     stop = install_stop_request()
     node = None
     try:

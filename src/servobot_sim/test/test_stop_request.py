@@ -58,9 +58,12 @@ def test_stop_raising_after_a_stop_raises_before_its_block(stop):
     assert not ran
 
 
-def test_help_is_asked_only_among_the_commands_own_arguments():
-    from servobot_sim.ros_util import help_asked
+def test_help_is_asked_before_or_after_ros_args_and_kept_from_rcl():
+    from servobot_sim.ros_util import help_asked, without_help
     assert help_asked(['worker', '--help']) and help_asked(['worker', '-h', '--ros-args'])
-    assert not help_asked(['worker', '--ros-args', '-p', 'a:=b', '--help'])
+    # after --ros-args, rcl refused it with UnknownROSArgsError and a traceback
+    argv = ['worker', '--ros-args', '-p', 'a:=b', '--help']
+    assert help_asked(argv) and without_help(argv) == ['worker', '--ros-args', '-p', 'a:=b']
+    assert not help_asked(['worker', '--ros-args', '-p', 'name:=-h'])
     # A params file is never read here (rcl's parsing of a malformed one fails).
     assert not help_asked(['coordinator', '--ros-args', '--params-file', '/nowhere.yaml'])

@@ -30,7 +30,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
 from servobot_sim.ros_util import (check_params_files, declare, install_stop_request,
-                                   reject_unknown_parameters, stop_requested)
+                                   reject_unknown_parameters, stop_requested, without_help)
 
 from servobot_bridge.bags.bag_files import BagError, check_bag, open_bag, read_messages
 from servobot_bridge.bags.ros_types import message_class, parse_assignments
@@ -156,7 +156,7 @@ def main(args: list[str] | None = None) -> None:
     try:
         check_params_files(sys.argv if args is None else args)
         install_stop_request()  # before rclpy.init, whose own handlers are then off
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
         player = Player(args)
         player.play(stop_requested)
         # Give reliable subscribers time to receive the last messages before leaving.

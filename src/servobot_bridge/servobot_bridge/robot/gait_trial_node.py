@@ -48,7 +48,7 @@ from servobot_sim.model.config import ConfigError
 from servobot_sim.model.gaits import NUM_GAITS
 from servobot_sim.ros_util import (check_stop, declare, install_stop_request, RELIABLE,
                                    reject_unknown_parameters,
-                                   stop_raising, Stopped)
+                                   stop_raising, Stopped, without_help)
 
 from servobot_bridge.bags.bag_files import BagError, BagWriter
 from servobot_bridge.robot.gait_fit import read_trials_csv, TRIAL_COLUMNS, write_trials_csv
@@ -243,7 +243,7 @@ class GaitTrialNode(Node):
 def main(args: list[str] | None = None) -> None:
     # Before anything else, so that no signal is ever rclpy's or Python's KeyboardInterrupt.
     install_stop_request()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
         node = GaitTrialNode()
