@@ -200,6 +200,14 @@ def test_sigkill_of_the_coordinator_then_resume(procs, tmp_path, reference):
     assert resumed.returncode == 0, log_text(resumed)
     assert 'resumed' in log_text(resumed)
     assert read_stats(run) == reference['longer']
+    # Resumed with fewer generations than it has done, a run is refused (it redid the
+    # validation and left stats.csv longer than the run), and nothing of it changes.
+    fewer = procs.start('fewer', coordinator_command(
+        tmp_path / 'runs', 'resumed', local_workers=0, resume=True,
+        **dict(LONGER, generations=LONGER['generations'] - 1)))
+    assert fewer.wait(timeout=60) == 2, log_text(fewer)
+    assert "field 'generations'" in log_text(fewer) and 'Traceback' not in log_text(fewer)
+    assert read_stats(run) == reference['longer']
 
 
 def test_a_run_folder_has_one_owner_and_a_run_killed_early_resumes(procs, tmp_path,

@@ -86,6 +86,11 @@ class Coordinator(Node):
         self.ga = GeneticAlgorithm(self.settings, p['seed'], self.layout)
         if p['resume']:
             self.ga.load_state_dict(self.folder.load_checkpoint())
+            if self.ga.generation > p['generations']:
+                # It would only redo the validation, and leave stats.csv longer than the run.
+                raise ConfigError('coordinator parameters', 'generations', p['generations'],
+                                  f'the run being resumed has done {self.ga.generation} '
+                                  'generations; give at least as many (more extends it)')
             self.folder.write_stats(self.ga.logbook)
             self.get_logger().info(f'resumed {self.folder.path} at generation '
                                    f'{self.ga.generation}')
