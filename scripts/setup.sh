@@ -2,6 +2,7 @@
 # One-command set-up of the ServoBot workspace, safe to run again at any time.
 #   scripts/setup.sh              install what is missing, build what changed
 #   scripts/setup.sh --reinstall  recreate .venv from scratch first
+#   scripts/setup.sh --help       print this
 # Without /opt/ros/jazzy it installs ROS 2 Jazzy from PyPI's ros-jazzy-* wheels
 # (pinned in requirements.txt) into .venv and mends their known defects; with it,
 # it uses the apt install and puts only the Python libraries into .venv.
@@ -9,7 +10,15 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
-if [ "${1:-}" = --reinstall ]; then rm -rf .venv build install log; fi
+case "${1:-}" in
+  '') ;;
+  --reinstall) rm -rf .venv build install log ;;
+  -h|--help) sed -n '2,8p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+  *) printf 'setup error: unknown option %s (see scripts/setup.sh --help)\n' "$1" >&2; exit 2 ;;
+esac
+# Ctrl-C: say so, rather than the error of the step it stopped (the state is consistent:
+# every step checks what is there when run again).
+trap 'printf "\nsetup: interrupted; run scripts/setup.sh again to finish\n" >&2; exit 130' INT
 
 say() { printf 'setup: %s\n' "$*"; }
 fail() { printf 'setup error: %s\n' "$*" >&2; exit 1; }
@@ -69,7 +78,23 @@ if [ "$(cat "$build_stamp" 2>/dev/null)" != "$src_hash" ]; then
     fail "colcon build failed; the full log is log/setup-build.txt"
   fi
   echo "$src_hash" > "$build_stamp"
+  rm -f install/.servobot-kernel-compiled
 else
   say "install/ is up to date"
 fi
-say "ready ($MODE): . scripts/env.sh, then run nodes from install/ or with ros2 run"
+
+# 4. Compile the simulator kernel into numba's cache once per build, so that the first
+# run's workers load it (about a second) instead of compiling it (tens of seconds each).
+if [ ! -f install/.servobot-kernel-compiled ]; then
+  say "compiling the simulator kernel (numba; about a minute, once per build)"
+  # shellcheck disable=SC1091
+  . scripts/env.sh  # again: on a fresh clone install/ was not there the first time
+  python -c 'from servobot_sim.bench_sim import compile_kernel; compile_kernel()' ||
+    fail "the simulator kernel did not compile (see above)"
+  touch install/.servobot-kernel-compiled
+fi
+if [ "$MODE" = apt ]; then
+  say "ready (apt): . scripts/env.sh, then run nodes from install/ or with ros2 run"
+else
+  say "ready (wheels): . scripts/env.sh, then run nodes from install/<package>/lib/<package>/ (no ros2 command with the wheels)"
+fi

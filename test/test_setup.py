@@ -30,6 +30,17 @@ def test_a_second_set_up_skips_the_installs():
                              text=True)
         assert run.returncode == 0, run.stderr
     assert '.venv is up to date' in run.stdout and 'install/ is up to date' in run.stdout
+    assert 'compiling the simulator kernel' not in run.stdout  # done once per build
+
+
+def test_set_up_options():
+    usage = subprocess.run([str(ROOT / 'scripts' / 'setup.sh'), '--help'], capture_output=True,
+                           text=True)
+    assert usage.returncode == 0 and '--reinstall' in usage.stdout, usage
+    assert 'setup:' not in usage.stdout  # and did nothing
+    wrong = subprocess.run([str(ROOT / 'scripts' / 'setup.sh'), '--reinstal'],
+                           capture_output=True, text=True)
+    assert wrong.returncode == 2 and 'unknown option --reinstal' in wrong.stderr, wrong
 
 
 def test_nodes_find_the_installed_params_from_any_directory(tmp_path):

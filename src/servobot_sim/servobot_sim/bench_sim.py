@@ -57,6 +57,22 @@ def tiny_scenario_and_designs() -> tuple[DesignBatch, np.ndarray, Scenario]:
     return designs, np.zeros((1, 1), dtype=np.uint64), scenario
 
 
+def compile_kernel() -> None:
+    """
+    Compile every kernel function, the batch ones and the live simulator's, or load them.
+
+    numba keeps what it compiled in its cache beside kernel.py (install/'s copy),
+    so the first process after a build pays it (about 40 s of one core here) and
+    later ones load it (about 1 s); scripts/setup.sh calls this after a build.
+    """
+    from servobot_sim.model.live import LiveRobot
+    designs, seeds, scenario = tiny_scenario_and_designs()
+    evaluate_designs(designs, seeds, scenario)
+    robot = LiveRobot(designs, scenario, 0)
+    robot.sense()
+    robot.step(0)
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--environment', default='params/environments/central_mountain.yaml')
