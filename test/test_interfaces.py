@@ -202,9 +202,12 @@ def test_params_files_name_the_node_and_allow_wildcards(procs, tmp_path):
     assert process.poll() is None, log_text(process)
 
 
-@pytest.mark.parametrize('package, name', [('servobot_ga', 'assess'),
-                                           ('servobot_ga', 'bag_plots'),
-                                           ('servobot_sim', 'plot_environments')])
+@pytest.mark.parametrize('package, name', [
+    ('servobot_ga', 'assess'), ('servobot_ga', 'bag_plots'),
+    ('servobot_sim', 'plot_environments'), ('servobot_sim', 'bench_sim'),
+    ('servobot_ga', 'bench_dispatch'), ('servobot_ga', 'bench_stack'),
+    ('servobot_ga', 'bench_unequal'), ('servobot_bridge', 'bench_recorder'),
+    ('servobot_bridge', 'bench_bridge')])
 def test_tools_help_describes_every_option_and_its_default(package, name):
     import re
     import subprocess

@@ -51,18 +51,24 @@ from servobot_ga.run.loop import Evaluator, evolve, InProcess, RunTotals
 def arguments(description: str, argv: list[str] | None,
               workers: int = 1) -> argparse.Namespace:
     """Parse the options every dispatch benchmark shares."""
-    parser = argparse.ArgumentParser(description=description)
-    parser.add_argument('--environment', default='params/environments/central_mountain.yaml')
-    parser.add_argument('--generations', type=int, default=512)
-    parser.add_argument('--population', type=int, default=256)
-    parser.add_argument('--workers', type=int, default=workers)
-    parser.add_argument('--seed', type=int, default=1)
+    parser = argparse.ArgumentParser(description=description,
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--environment', default='params/environments/central_mountain.yaml',
+                        help='environment YAML of the GA run')
+    parser.add_argument('--generations', type=int, default=512, help='generations of a run')
+    parser.add_argument('--population', type=int, default=256, help='designs a generation')
+    parser.add_argument('--workers', type=int, default=workers,
+                        help='local worker processes started for the benchmark')
+    parser.add_argument('--seed', type=int, default=1, help='the GA run\'s seed')
     parser.add_argument('--repeats', type=int, default=3,
-                        help='pairs of runs; the figure is the median pair\'s')
+                        help='pairs of runs (over the workers, and the same run in this '
+                             'process); the figure is the median pair\'s')
     parser.add_argument('--segment', type=int, default=32,
                         help='generations each run of a pair advances in its turn')
-    parser.add_argument('--batches-per-worker', type=int, default=1)
-    parser.add_argument('--min-chunk-designs', type=int, default=8)
+    parser.add_argument('--batches-per-worker', type=int, default=1,
+                        help='the Dispatcher\'s requests per worker and generation')
+    parser.add_argument('--min-chunk-designs', type=int, default=8,
+                        help='the Dispatcher\'s smallest request, in designs')
     parser.add_argument('--slowdown', type=float, default=2.0,
                         help='bench_unequal: how many times slower the slow worker is')
     args, _ = parser.parse_known_args(rclpy.utilities.remove_ros_args(argv or sys.argv)[1:])

@@ -74,17 +74,21 @@ def compile_kernel() -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--environment', default='params/environments/central_mountain.yaml')
-    parser.add_argument('--gaits', default='params/gaits.yaml')
-    parser.add_argument('--sensor-base', default='params/sensor_base.yaml')
-    parser.add_argument('--designs', type=int, default=256)
-    parser.add_argument('--trials', type=int, default=3)
-    parser.add_argument('--max-steps', type=int, default=300)
-    parser.add_argument('--repeats', type=int, default=5)
-    parser.add_argument('--seed', type=int, default=1)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--environment', default='params/environments/central_mountain.yaml',
+                        help='environment YAML')
+    parser.add_argument('--gaits', default='params/gaits.yaml', help='gait table YAML')
+    parser.add_argument('--sensor-base', default='params/sensor_base.yaml',
+                        help='sensor base YAML')
+    parser.add_argument('--designs', type=int, default=256, help='random designs a batch')
+    parser.add_argument('--trials', type=int, default=3, help='trials per design')
+    parser.add_argument('--max-steps', type=int, default=300, help='step limit of a trial')
+    parser.add_argument('--repeats', type=int, default=5,
+                        help='batches scored; the best rate is the figure')
+    parser.add_argument('--seed', type=int, default=1, help='seed of the designs and trials')
     parser.add_argument('--collision-response', default='slide',
-                        help='slide (default), turn_in_place or reject')
+                        help='slide, turn_in_place or reject')
     args, _ = parser.parse_known_args(argv)  # tolerate --ros-args from ros2 run
     scenario = Scenario(load_arena(resolve(args.environment)),
                         load_gait_table(resolve(args.gaits)),

@@ -70,7 +70,7 @@ def declare(node: Node, name: str, default: Any, description: str, lo: float | N
                          f'{_bound(lo, "-inf")} to {_bound(hi, "inf")}') from None
     except Exception as error:  # rclpy raises several types for a wrongly typed value
         if type(error).__name__ in ('InvalidParameterTypeException',):
-            kind = type(default).__name__
+            kind = _KINDS.get(type(default), type(default).__name__)
             hint = ' (write 1.0, not 1)' if isinstance(default, float) else ''
             raise ValueError(f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: '
                              f'parameter {name!r} must be a {kind}, like its default '
@@ -78,8 +78,14 @@ def declare(node: Node, name: str, default: Any, description: str, lo: float | N
         raise
 
 
+_KINDS = {bool: 'a boolean (true or false)', int: 'an integer', float: 'a float',
+          str: 'a string', list: 'a list'}
+
+
 def _bound(value, missing):
-    return missing if value is None else f'{value:g}'
+    if value is None:
+        return missing
+    return str(value) if isinstance(value, int) else f'{value:g}'  # 2**63 - 1 exactly
 
 
 def _given_in(node, name):

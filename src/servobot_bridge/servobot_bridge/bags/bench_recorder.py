@@ -75,9 +75,11 @@ def run_rate(node: Node, publisher: Publisher, rate: float, seconds: float,
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--seconds', type=float, default=3.0)
-    parser.add_argument('--rates', default='1000,2000,3000,4000,5000,6000,8000,10000')
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--seconds', type=float, default=3.0, help='seconds at each rate')
+    parser.add_argument('--rates', default='1000,2000,3000,4000,5000,6000,8000,10000',
+                        help='SensorState rates tried, in Hz, comma-separated')
     args, _ = parser.parse_known_args(rclpy.utilities.remove_ros_args(argv or sys.argv)[1:])
     rclpy.init(args=argv)
     node = rclpy.create_node('bench_recorder_publisher')

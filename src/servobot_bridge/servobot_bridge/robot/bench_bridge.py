@@ -137,7 +137,8 @@ def start_node(module: str, port: str | None, env: Mapping[str, str]) -> subproc
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('--frames', type=int, default=1000, help='frames timed (>= 1)')
     parser.add_argument('--gap-s', type=float, default=0.02,
                         help='pause after each answer before the next frame (s)')
