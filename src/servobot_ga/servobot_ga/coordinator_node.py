@@ -35,7 +35,7 @@ from servobot_sim.model.evaluation import load_scenario
 from servobot_sim.model.fitness import FitnessSettings
 from servobot_sim.ros_util import (check_params_files, check_stop, declare, help_asked,
                                    install_stop_request, LATCHED, reject_unknown_parameters,
-                                   stop_raising, Stopped)
+                                   stop_raising, Stopped, teardown_watchdog)
 
 from servobot_ga.evolution import GASettings, GeneticAlgorithm
 from servobot_ga.genome import decode, GenomeLayout
@@ -316,8 +316,10 @@ def main(args: list[str] | None = None) -> None:
     finally:
         if node is not None:
             node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with teardown_watchdog():
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     sys.exit(code)
 
 

@@ -2,6 +2,7 @@
 
 import contextlib
 import difflib
+import faulthandler
 import os
 import re
 import signal
@@ -440,6 +441,28 @@ class ResponseWaitSet:
         return answered
 
 
+# Fast DDS 2.14 can deadlock destroying a participant while it removes a remote one that
+# just left (seen once in CI: a worker stopped as its coordinator exited spun for minutes
+# in DomainParticipant::set_listener, its discovery threads waiting on a mutex). A stop
+# then ends the process anyway, this long after its teardown began (s).
+TEARDOWN_TIMEOUT_S = 10.0
+
+
+@contextlib.contextmanager
+def teardown_watchdog(timeout_s: float = TEARDOWN_TIMEOUT_S) -> Iterator[None]:
+    """
+    Within the block (a node's destruction and rclpy's shutdown) the process ends after timeout_s.
+
+    By faulthandler's own thread, which needs no GIL (the stuck call holds it): it
+    prints every thread's stack, saying where it hung, and exits with code 1.
+    """
+    faulthandler.dump_traceback_later(timeout_s, exit=True)
+    try:
+        yield
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+
+
 NodeType = TypeVar('NodeType', bound=Node)
 
 
@@ -489,6 +512,7 @@ def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
     except ValueError as error:
         cli_error(error)
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with teardown_watchdog():
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()

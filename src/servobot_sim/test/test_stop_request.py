@@ -67,3 +67,30 @@ def test_help_is_asked_before_or_after_ros_args_and_kept_from_rcl():
     assert not help_asked(['worker', '--ros-args', '-p', 'name:=-h'])
     # A params file is never read here (rcl's parsing of a malformed one fails).
     assert not help_asked(['coordinator', '--ros-args', '--params-file', '/nowhere.yaml'])
+
+
+def test_a_teardown_that_hangs_holding_the_gil_still_ends_the_process():
+    # As Fast DDS's deadlock in DomainParticipant::set_listener does: a C call that never
+    # returns and keeps the GIL (PyDLL does not release it), so no Python thread could act.
+    import subprocess
+    import sys
+    import time
+    script = ('import ctypes\n'
+              'from servobot_sim.ros_util import teardown_watchdog\n'
+              'with teardown_watchdog(0.5):\n'
+              '    ctypes.PyDLL("libc.so.6").sleep(60)\n')
+    started = time.monotonic()
+    run = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                         timeout=30)
+    assert time.monotonic() - started < 20  # not the 60 s of the hung call
+    assert run.returncode == 1 and 'Timeout' in run.stderr, run.stderr
+    # ... and a teardown that ends in time leaves the process alone
+    script = ('import time\n'
+              'from servobot_sim.ros_util import teardown_watchdog\n'
+              'with teardown_watchdog(0.5):\n'
+              '    pass\n'
+              'time.sleep(1.0)\n'
+              'print("still here")\n')
+    run = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                         timeout=30)
+    assert run.returncode == 0 and 'still here' in run.stdout, run.stderr

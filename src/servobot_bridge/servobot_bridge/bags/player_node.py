@@ -30,7 +30,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
 from servobot_sim.ros_util import (check_params_files, declare, install_stop_request,
-                                   reject_unknown_parameters, stop_requested, without_help)
+                                   reject_unknown_parameters, stop_requested, teardown_watchdog,
+                                   without_help)
 
 from servobot_bridge.bags.bag_files import BagError, check_bag, open_bag, read_messages
 from servobot_bridge.bags.ros_types import message_class, parse_assignments
@@ -172,9 +173,10 @@ def main(args: list[str] | None = None) -> None:
         print(f'error: {error}', file=sys.stderr)
         code = 2
     finally:
-        if player is not None:
-            player.destroy_node()
-        rclpy.try_shutdown()
+        with teardown_watchdog():
+            if player is not None:
+                player.destroy_node()
+            rclpy.try_shutdown()
     sys.exit(code)
 
 

@@ -48,7 +48,7 @@ from servobot_sim.model.config import ConfigError
 from servobot_sim.model.gaits import NUM_GAITS
 from servobot_sim.ros_util import (check_stop, declare, install_stop_request, RELIABLE,
                                    reject_unknown_parameters,
-                                   stop_raising, Stopped, without_help)
+                                   stop_raising, Stopped, teardown_watchdog, without_help)
 
 from servobot_bridge.bags.bag_files import BagError, BagWriter
 from servobot_bridge.robot.gait_fit import read_trials_csv, TRIAL_COLUMNS, write_trials_csv
@@ -253,9 +253,10 @@ def main(args: list[str] | None = None) -> None:
     except (ValueError, TrialError) as error:
         cli_error(error)
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with teardown_watchdog():
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
 
 
 if __name__ == '__main__':
