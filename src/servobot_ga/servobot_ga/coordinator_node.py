@@ -21,10 +21,8 @@ import pathlib
 import sys
 import time
 
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from servobot_msgs.msg import GenerationStats
 from servobot_sim.cli import cli_error
 from servobot_sim.design_message import design_to_msg
@@ -34,8 +32,8 @@ from servobot_sim.model.config import ConfigError
 from servobot_sim.model.evaluation import load_scenario
 from servobot_sim.model.fitness import FitnessSettings
 from servobot_sim.ros_util import (check_params_files, check_stop, declare, help_asked,
-                                   install_stop_request, LATCHED, reject_unknown_parameters,
-                                   stop_raising, Stopped, teardown_watchdog)
+                                   LATCHED, reject_unknown_parameters, shut_down_ros,
+                                   start_ros, stop_raising, Stopped)
 
 from servobot_ga.evolution import GASettings, GeneticAlgorithm
 from servobot_ga.genome import decode, GenomeLayout
@@ -290,13 +288,11 @@ def main(args: list[str] | None = None) -> None:
     if help_asked(argv):
         print(help_text())  # and start no run
         sys.exit(0)
-    # Before anything else, so that no signal is ever rclpy's or Python's KeyboardInterrupt.
-    install_stop_request()
     try:
         check_params_files(argv)
     except ConfigError as error:
         cli_error(error)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    start_ros(args)  # from now on a signal is never rclpy's or Python's KeyboardInterrupt
     node: Coordinator | None = None
     code = 0
     try:
@@ -316,10 +312,7 @@ def main(args: list[str] | None = None) -> None:
     finally:
         if node is not None:
             node.close()
-        with teardown_watchdog():
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+        shut_down_ros(node)
     sys.exit(code)
 
 

@@ -5,8 +5,6 @@ Each imports its node's module only after Ctrl-C and SIGTERM are set to end
 the start quietly (servobot_sim.cli.start_node): the imports take seconds.
 """
 
-from servobot_sim.cli import start_node
+from servobot_sim.cli import node_command
 
-
-def coordinator() -> None:
-    start_node('servobot_ga.coordinator_node')
+coordinator = node_command('servobot_ga.coordinator_node')

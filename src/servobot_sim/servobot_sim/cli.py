@@ -4,11 +4,12 @@ What the project's commands and child processes share.
 cli_error: the one way a command stops on bad input (one line, no traceback).
 die_with_parent: a child process that cannot outlive the process that started it.
 parameters_help: the --help of a node, whose settings are ROS parameters.
-start_node: a node's command, whose start a signal ends quietly.
+start_node, node_command: a node's command, whose start a signal ends quietly.
 """
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 import ctypes
+import functools
 import importlib
 import signal
 import sys
@@ -67,3 +68,8 @@ def start_node(module: str) -> None:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _stopped_while_starting)
     importlib.import_module(module).main()
+
+
+def node_command(module: str) -> Callable[[], None]:
+    """Return the console command (a setup.py entry point) of the node in module."""
+    return functools.partial(start_node, module)

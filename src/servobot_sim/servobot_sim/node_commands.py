@@ -5,16 +5,8 @@ Each imports its node's module only after Ctrl-C and SIGTERM are set to end
 the start quietly (servobot_sim.cli.start_node): the imports take seconds.
 """
 
-from servobot_sim.cli import start_node
+from servobot_sim.cli import node_command
 
-
-def worker() -> None:
-    start_node('servobot_sim.evaluate_designs.worker_node')
-
-
-def simulator() -> None:
-    start_node('servobot_sim.simulator_node')
-
-
-def controller() -> None:
-    start_node('servobot_sim.controller_node')
+worker = node_command('servobot_sim.evaluate_designs.worker_node')
+simulator = node_command('servobot_sim.simulator_node')
+controller = node_command('servobot_sim.controller_node')

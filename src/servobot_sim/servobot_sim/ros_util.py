@@ -8,6 +8,7 @@ import re
 import signal
 import sys
 import time
+import weakref
 from typing import Any, Callable, Iterator, Sequence, TypeVar
 
 import rclpy
@@ -217,6 +218,9 @@ def parameter_help(node: Node, program: str) -> str:
         'Parameters (name = value with the arguments given, range, description):'], entries)
 
 
+_CHECKED: weakref.WeakSet[Node] = weakref.WeakSet()  # nodes reject_unknown_parameters passed
+
+
 def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> None:
     """
     Raise ValueError naming a parameter given to node that it does not declare.
@@ -229,6 +233,8 @@ def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> 
     the node is refused. A wildcard section (`/**:`) may serve several nodes,
     so its keys are not checked against this one's.
     """
+    if node in _CHECKED:  # by its constructor already, before its work; spin_node asks again
+        return
     argv = sys.argv if args is None else args
     if help_asked(argv):
         print(parameter_help(node, argv[0]))
@@ -258,6 +264,7 @@ def reject_unknown_parameters(node: Node, args: Sequence[str] | None = None) -> 
         if key not in declared and key not in shared:
             raise ValueError(f'node {name}: unknown parameter {key!r}'
                              + _did_you_mean(key, declared))
+    _CHECKED.add(node)
 
 
 # How often the spin loop looks whether Ctrl-C or SIGTERM asked it to stop (s).
@@ -317,10 +324,10 @@ def install_stop_request() -> StopRequest:
     """
     Have Ctrl-C and SIGTERM only set a flag from now on; return it (stop_requested() reads it).
 
-    For a node's main that runs its own loop rather than spin_node: call it
-    before rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO), so
-    that no signal shuts the context down under an rcl call; the loop then
-    calls check_stop() between its steps and waits.
+    start_ros calls it before rclpy.init(..., signal_handler_options=
+    SignalHandlerOptions.NO), so that no signal shuts the context down under an
+    rcl call; a node's main that runs its own loop rather than spin_node calls
+    start_ros, and its loop calls check_stop() between its steps and waits.
     """
     global _stop
     _stop = StopRequest()
@@ -463,6 +470,26 @@ def teardown_watchdog(timeout_s: float = TEARDOWN_TIMEOUT_S) -> Iterator[None]:
         faulthandler.cancel_dump_traceback_later()
 
 
+def start_ros(args: Sequence[str] | None) -> StopRequest:
+    """
+    install_stop_request, then rclpy.init without rclpy's signal handlers; return the flag.
+
+    -h and --help are kept from rcl, which refuses them among its own arguments;
+    a node answers them once it has declared its parameters.
+    """
+    stop = install_stop_request()
+    rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
+    return stop
+
+
+def shut_down_ros(node: Node | None) -> None:
+    """Destroy node (None: none was made), then shut rclpy down, under teardown_watchdog."""
+    with teardown_watchdog():
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
 NodeType = TypeVar('NodeType', bound=Node)
 
 
@@ -488,9 +515,7 @@ def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
         check_params_files(sys.argv if args is None else args)
     except ValueError as error:
         cli_error(error)
-    # --help is answered once the node has declared its parameters (reject_unknown_parameters)
-    rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
-    stop = install_stop_request()
+    stop = start_ros(args)
     node = None
     try:
         node = factory()
@@ -512,7 +537,4 @@ def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
     except ValueError as error:
         cli_error(error)
     finally:
-        with teardown_watchdog():
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+        shut_down_ros(node)

@@ -23,15 +23,12 @@ from collections.abc import Callable
 import sys
 import time
 
-import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
-from servobot_sim.ros_util import (check_params_files, declare, install_stop_request,
-                                   reject_unknown_parameters, stop_requested, teardown_watchdog,
-                                   without_help)
+from servobot_sim.ros_util import (check_params_files, declare, reject_unknown_parameters,
+                                   shut_down_ros, start_ros, stop_requested)
 
 from servobot_bridge.bags.bag_files import BagError, check_bag, open_bag, read_messages
 from servobot_bridge.bags.ros_types import message_class, parse_assignments
@@ -156,8 +153,7 @@ def main(args: list[str] | None = None) -> None:
     code = 0
     try:
         check_params_files(sys.argv if args is None else args)
-        install_stop_request()  # before rclpy.init, whose own handlers are then off
-        rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
+        start_ros(args)
         player = Player(args)
         player.play(stop_requested)
         # Give reliable subscribers time to receive the last messages before leaving.
@@ -173,10 +169,7 @@ def main(args: list[str] | None = None) -> None:
         print(f'error: {error}', file=sys.stderr)
         code = 2
     finally:
-        with teardown_watchdog():
-            if player is not None:
-                player.destroy_node()
-            rclpy.try_shutdown()
+        shut_down_ros(player)
     sys.exit(code)
 
 

@@ -41,14 +41,12 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.serialization import serialize_message
-from rclpy.signals import SignalHandlerOptions
 from servobot_msgs.msg import GaitCommand, GaitTrial, SensorState
 from servobot_sim.cli import cli_error
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.gaits import NUM_GAITS
-from servobot_sim.ros_util import (check_stop, declare, install_stop_request, RELIABLE,
-                                   reject_unknown_parameters,
-                                   stop_raising, Stopped, teardown_watchdog, without_help)
+from servobot_sim.ros_util import (check_stop, declare, RELIABLE, reject_unknown_parameters,
+                                   shut_down_ros, start_ros, stop_raising, Stopped)
 
 from servobot_bridge.bags.bag_files import BagError, BagWriter
 from servobot_bridge.robot.gait_fit import read_trials_csv, TRIAL_COLUMNS, write_trials_csv
@@ -242,8 +240,7 @@ class GaitTrialNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     # Before anything else, so that no signal is ever rclpy's or Python's KeyboardInterrupt.
-    install_stop_request()
-    rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
+    start_ros(args)
     node = None
     try:
         node = GaitTrialNode()
@@ -253,10 +250,7 @@ def main(args: list[str] | None = None) -> None:
     except (ValueError, TrialError) as error:
         cli_error(error)
     finally:
-        with teardown_watchdog():
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+        shut_down_ros(node)
 
 
 if __name__ == '__main__':
