@@ -177,6 +177,44 @@ def test_the_bridge_refuses_bad_parameters_before_it_opens_the_port(procs, setti
         os.close(slave)
 
 
+@pytest.mark.parametrize('package, name, arguments, refused', [
+    # Parameters without --ros-args: rcl would ignore them, or take one for a remap.
+    ('servobot_ga', 'coordinator', ['-p', 'generations:=3'],
+     "argument '-p' outside --ros-args"),
+    ('servobot_sim', 'simulator', ['--ros-args', '-p', 'seed=5'],
+     "Couldn't parse parameter override rule: '-p seed=5'"),
+    ('servobot_ga', 'coordinator', ['--ros-args', 'generations:=5'],
+     "unknown ROS arguments ['generations:=5']"),
+    # `[]` for a list of strings (which rcl cannot type) and an integer for a float are
+    # taken: the error is the typo's, looked for once every parameter is declared.
+    ('servobot_ga', 'coordinator', ['--ros-args', '-p', 'extra_environment_files:=[]',
+                                    '-p', 'no_worker_timeout_s:=3', '-p', 'populaton_size:=8'],
+     "unknown parameter 'populaton_size'"),
+    ('servobot_bridge', 'player', ['--ros-args', '-p', 'bag_paths:=[]'],
+     "parameter 'bag_paths' is required"),
+    ('servobot_ga', 'coordinator', ['--ros-args', '-p', 'population_size:=abc'],
+     "parameter 'population_size' = 'abc': must be an integer, like its default 256"),
+    ('servobot_bridge', 'gait_trial', ['--ros-args', '-p', 'gaits:=[a,b]'],
+     "parameter 'gaits' = ['a', 'b']: must be a list of integers"),
+    ('servobot_bridge', 'gait_trial', ['--ros-args', '-p', 'gaits:=[]'],
+     "parameter 'gaits' has no value: it must be a list of integers"),
+    ('servobot_sim', 'simulator',
+     ['--ros-args', '-p', 'environment_file:=params/environments/nope.yaml'],
+     "parameter 'environment_file' = 'params/environments/nope.yaml': no such file"),
+])
+def test_a_malformed_command_line_is_refused_in_one_line(procs, tmp_path, package, name,
+                                                          arguments, refused):
+    if name == 'coordinator' and '--ros-args' in arguments:
+        arguments = arguments + ['-p', f'output_dir:={tmp_path}']
+    process = procs.start(name, [executable(package, name), *arguments])
+    assert process.wait(timeout=60) == 2, log_text(process)
+    text = log_text(process)
+    errors = [line for line in text.splitlines() if line.startswith('error:')]
+    assert len(errors) == 1 and refused in errors[0], text
+    assert 'Traceback' not in text and 'WARN' not in text, text
+    assert not [path for path in tmp_path.iterdir() if path.is_dir()]  # no run folder
+
+
 def test_params_files_name_the_node_and_allow_wildcards(procs, tmp_path):
     controller = [executable('servobot_sim', 'controller'), '--ros-args', '--params-file']
     other = tmp_path / 'other.yaml'

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+import yaml
 from servobot_sim.model.config import ConfigError
 
 from servobot_ga.run.folder import RunFolder
@@ -35,10 +36,13 @@ def test_resume_needs_a_checkpoint_and_the_same_parameters(tmp_path):
     with pytest.raises(ConfigError, match='differs from the run being resumed') as error:
         RunFolder(tmp_path / 'run').create(True, dict(PARAMS, resume=True, population_size=64))
     assert error.value.field == 'population_size' and error.value.value == (48, 64)
-    # More generations do not change the result so far: a run may be extended.
+    assert 'only these may change: ' in str(error.value) and 'generations' in str(error.value)
+    # More generations do not change the result so far: a run may be extended, and its
+    # params.yaml says so (its resume stays as the run began).
     resumed = RunFolder(tmp_path / 'run')
     resumed.create(True, dict(PARAMS, resume=True, generations=20))
     assert resumed.load_checkpoint()['generation'] == 0
+    assert yaml.safe_load(resumed.params.read_text()) == dict(PARAMS, generations=20)
 
 
 def test_a_second_owner_is_refused_and_told_the_holder(tmp_path):

@@ -61,27 +61,48 @@ def declare(node: Node, name: str, default: Any, description: str, lo: float | N
             descriptor.floating_point_range = [FloatingPointRange(
                 from_value=float(lo if lo is not None else -1e308),
                 to_value=float(hi if hi is not None else 1e308), step=0.0)]
-    _string_as_list(node, name, default)
+    given = _normalise_override(node, name, default)
+    where = f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: parameter {name!r}'
+    if given is not None and given.type_ == Parameter.Type.NOT_SET:  # `-p name:=[]` and the like
+        raise ValueError(f'{where} has no value: it must be {_kind(default)}, like its '
+                         f'default {default!r}')
     try:
-        return node.declare_parameter(name, default, descriptor).value
+        value = node.declare_parameter(name, default, descriptor).value
     except InvalidParameterValueException:
-        override = node._parameter_overrides.get(name)
-        value = override.value if override is not None else default
-        raise ValueError(f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: '
-                         f'parameter {name!r} = {value!r}: must be within '
+        value = given.value if given is not None else default
+        raise ValueError(f'{where} = {value!r}: must be within '
                          f'{_bound(lo, "-inf")} to {_bound(hi, "inf")}') from None
     except Exception as error:  # rclpy raises several types for a wrongly typed value
         if type(error).__name__ in ('InvalidParameterTypeException',):
-            kind = _KINDS.get(type(default), type(default).__name__)
-            hint = ' (write 1.0, not 1)' if isinstance(default, float) else ''
-            raise ValueError(f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: '
-                             f'parameter {name!r} must be a {kind}, like its default '
-                             f'{default!r}{hint}') from None
+            value = given.value if given is not None else None
+            raise ValueError(f'{where} = {value!r}: must be {_kind(default)}, like its '
+                             f'default {default!r}') from None
         raise
+    if name.endswith(('_file', '_files')):
+        _check_input_files(where, value)
+    return value
 
 
-_KINDS = {bool: 'a boolean (true or false)', int: 'an integer', float: 'a float',
-          str: 'a string', list: 'a list'}
+_KINDS = {bool: 'a boolean (true or false)', int: 'an integer', float: 'a number',
+          str: 'a string'}
+_LIST_KINDS = {bool: 'a list of booleans', int: 'a list of integers',
+               float: 'a list of numbers', str: 'a list of strings'}
+
+
+def _kind(default):
+    """Return what a parameter with this default takes, in words: 'an integer'."""
+    if isinstance(default, list):
+        return _LIST_KINDS.get(type(default[0]), 'a list') if default else 'a list'
+    return _KINDS.get(type(default), type(default).__name__)
+
+
+def _check_input_files(where, value):
+    """Raise ValueError when a file parameter's (non-empty) path is not a readable file."""
+    from servobot_sim.model.paths import resolve
+    for path in (value if isinstance(value, list) else [value]):
+        if path and not os.path.isfile(resolve(path)):
+            raise ValueError(f'{where} = {path!r}: no such file (looked in the working '
+                             'directory, $SERVOBOT_ROOT and the installed params/)')
 
 
 def _bound(value, missing):
@@ -106,13 +127,33 @@ def _given_in(node, name):
     return ''
 
 
-def _string_as_list(node, name, default):
-    """Take a plain string given for a list-of-strings parameter as a one-element list."""
+def _normalise_override(node, name, default):
+    """
+    Return the value given for parameter name (None: none), taken as its default's type.
+
+    What rclpy would refuse although the meaning is plain: a plain string for a
+    list of strings (a one-element list), an empty list `[]` for a list of
+    strings (rcl cannot tell its type, and rclpy cannot hold an empty one: the
+    project's lists of strings take [''] for none), an integer for a float,
+    integers for floats.
+    """
     override = node._parameter_overrides.get(name)
-    if isinstance(default, list) and all(isinstance(v, str) for v in default) \
-            and override is not None and isinstance(override.value, str):
-        node._parameter_overrides[name] = Parameter(name, Parameter.Type.STRING_ARRAY,
-                                                    [override.value])
+    if override is None:
+        return None
+    value, kind = override.value, Parameter.Type
+    typed = None
+    if isinstance(default, list) and default:
+        of = type(default[0])
+        if of is str and (override.type_ == kind.NOT_SET or isinstance(value, str)):
+            typed = [''] if override.type_ == kind.NOT_SET else [value]
+        elif of is float and override.type_ == kind.INTEGER_ARRAY:
+            typed = [float(v) for v in value]
+        if typed is not None:
+            typed_kind = kind.from_parameter_value(default)
+            override = node._parameter_overrides[name] = Parameter(name, typed_kind, typed)
+    elif isinstance(default, float) and override.type_ == kind.INTEGER:
+        override = node._parameter_overrides[name] = Parameter(name, kind.DOUBLE, float(value))
+    return override
 
 
 def params_files(argv: Sequence[str]) -> list[str]:
@@ -477,9 +518,42 @@ def start_ros(args: Sequence[str] | None) -> StopRequest:
     -h and --help are kept from rcl, which refuses them among its own arguments;
     a node answers them once it has declared its parameters.
     """
+    check_ros_arguments(sys.argv if args is None else args)
     stop = install_stop_request()
     rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
     return stop
+
+
+def check_ros_arguments(argv: Sequence[str]) -> None:
+    """
+    Stop with one line (exit 2) when a node's command line is not `[--help] --ros-args ...`.
+
+    A node takes its settings as ROS parameters: an argument outside --ros-args
+    (`-p seed:=5` without it, which rcl would ignore or take for a remap) or a
+    malformed one inside (rcl's own errors are tracebacks) is refused here.
+    """
+    program = os.path.basename(argv[0]) if argv else 'node'
+    inside = False
+    for arg in argv[1:]:
+        if arg == '--ros-args':
+            inside = True
+        elif inside and arg == '--':
+            inside = False
+        elif not inside and arg not in HELP_FLAGS:
+            cli_error(f'{program}: argument {arg!r} outside --ros-args; a node takes its '
+                      f'settings as parameters after it: {program} --ros-args -p NAME:=VALUE '
+                      '(--help lists them)')
+    try:
+        rclpy.utilities.remove_ros_args(without_help(argv))
+    except Exception as error:  # rclpy's UnknownROSArgsError, RCLInvalidROSArgsError
+        name = type(error).__name__
+        if name == 'UnknownROSArgsError':
+            cli_error(f'{program}: unknown ROS arguments {error}; a parameter is given as '
+                      '-p NAME:=VALUE and a file as --params-file FILE')
+        if name == 'RCLInvalidROSArgsError':
+            detail = str(error).split(', at /')[0].removeprefix('Failed to parse ROS arguments: ')
+            cli_error(f'{program}: {detail} (write -p NAME:=VALUE)')
+        raise
 
 
 def shut_down_ros(node: Node | None) -> None:

@@ -6,7 +6,7 @@ import csv
 import math
 import pathlib
 
-from servobot_sim.model.config import ConfigError
+from servobot_sim.model.config import ConfigError, FILE
 
 
 def csv_rows(path: str | pathlib.Path, required: tuple, optional: tuple = ()) -> list:
@@ -20,7 +20,7 @@ def csv_rows(path: str | pathlib.Path, required: tuple, optional: tuple = ()) ->
     try:
         text = path.read_text()
     except OSError as error:
-        raise ConfigError(path, '<file>', str(path), f'cannot be read ({error.strerror})')
+        raise ConfigError(path, FILE, str(path), f'cannot be read ({error.strerror})')
     numbered = [(number, line) for number, line in enumerate(text.splitlines(), start=1)
                 if line.strip() and not line.lstrip().startswith('#')]
     if not numbered:

@@ -21,6 +21,7 @@ import time
 from typing import Any, TYPE_CHECKING
 
 import yaml
+from servobot_sim.model.paths import resolve
 
 from servobot_ga.lab import variations
 from servobot_ga.lab.protocols import EXPERIMENTS, FAMILY_FOLDER, PAIR_RULES, PROTOCOLS, RUN_COUNTS
@@ -74,7 +75,9 @@ class Experiment:
                       for field in RUN_COUNTS.values()}
             self.protocol = dataclasses.replace(self.protocol, **dict(counts, runs=args.runs))
         self.root = pathlib.Path(args.out) / args.protocol
-        self.params_dir = pathlib.Path(args.params)
+        # Found as the nodes find theirs (cwd, $SERVOBOT_ROOT, installed), so that the
+        # command runs from any directory.
+        self.params_dir = resolve(args.params)
         self.environments = args.environments.split(',') if args.environments \
             else self.protocol.environments
         self.experiments = args.experiments.split(',') if args.experiments \

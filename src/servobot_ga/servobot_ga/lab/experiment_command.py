@@ -48,7 +48,10 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help='folder of the run folders (one per protocol)')
     parser.add_argument('--report', help='folder for results.md and its PNGs '
                         '(default: docs for the paper protocol, else <out>/<protocol>/report)')
-    parser.add_argument('--params', default='params')
+    parser.add_argument('--params', default='params',
+                        help='the parameter folder: its evolve.yaml, gaits.yaml and '
+                        'environments/ (relative: from here, else $SERVOBOT_ROOT, else '
+                        'the installed one)')
     parser.add_argument('--environments', help='comma-separated subset of the seven '
                         '(default: the protocol\'s)')
     parser.add_argument('--experiments', help=f'comma-separated subset of {EXPERIMENTS} '

@@ -108,7 +108,12 @@ class RunFolder:
                 raise ConfigError('coordinator parameters', next(iter(changed)),
                                   changed[next(iter(changed))],
                                   f'differs from the run being resumed in {self.params} '
-                                  '(saved, now)')
+                                  '(saved, now); only these may change: '
+                                  + ', '.join(sorted(RESUMABLE - {'resume'})))
+            # The folder says what the run is now: more generations, other workers.
+            now = dict(params, resume=saved.get('resume', False))
+            if now != saved:
+                atomic_write(self.params, yaml.safe_dump(now, sort_keys=True).encode())
             return
         if any(p != self.lock for p in self.path.iterdir()):
             raise ConfigError('coordinator parameters', 'run_name', self.path.name,

@@ -22,7 +22,14 @@ class ConfigError(ValueError):
         self.field = field
         self.value = value
         self.problem = problem
-        super().__init__(f'{source}: field {field!r} = {short_repr(value)}: {problem}')
+        if field == FILE:  # the file as a whole: its path is the source already
+            held = '' if value == self.source else f' (it holds a {value})'
+            super().__init__(f'{source}: {problem}{held}')
+        else:
+            super().__init__(f'{source}: field {field!r} = {short_repr(value)}: {problem}')
+
+
+FILE = '<file>'  # ConfigError's field when the problem is the file as a whole
 
 
 def short_repr(value: object, limit: int = 80) -> str:
@@ -37,17 +44,17 @@ def load_yaml(path: str | pathlib.Path) -> dict[str, Any]:
     try:
         text = path.read_text()
     except OSError as error:
-        raise ConfigError(path, '<file>', str(path), f'cannot be read ({error.strerror})')
+        raise ConfigError(path, FILE, str(path), f'cannot be read ({error.strerror})')
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:
         mark = getattr(error, 'problem_mark', None)
         where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
         problem = getattr(error, 'problem', None) or str(error).splitlines()[0]
-        raise ConfigError(path, '<file>', str(path),
+        raise ConfigError(path, FILE, str(path),
                           f'is not valid YAML{where}: {problem}') from None
     if not isinstance(data, dict):
-        raise ConfigError(path, '<file>', type(data).__name__, 'must be a YAML mapping')
+        raise ConfigError(path, FILE, type(data).__name__, 'must be a YAML mapping')
     return data
 
 
