@@ -62,20 +62,22 @@ def declare(node: Node, name: str, default: Any, description: str, lo: float | N
                 from_value=float(lo if lo is not None else -1e308),
                 to_value=float(hi if hi is not None else 1e308), step=0.0)]
     given = _normalise_override(node, name, default)
-    where = f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: parameter {name!r}'
+
+    def where():  # only for an error: _given_in reads the params files
+        return f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: parameter {name!r}'
     if given is not None and given.type_ == Parameter.Type.NOT_SET:  # `-p name:=[]` and the like
-        raise ValueError(f'{where} has no value: it must be {_kind(default)}, like its '
+        raise ValueError(f'{where()} has no value: it must be {_kind(default)}, like its '
                          f'default {default!r}')
     try:
         value = node.declare_parameter(name, default, descriptor).value
     except InvalidParameterValueException:
         value = given.value if given is not None else default
-        raise ValueError(f'{where} = {value!r}: must be within '
+        raise ValueError(f'{where()} = {value!r}: must be within '
                          f'{_bound(lo, "-inf")} to {_bound(hi, "inf")}') from None
     except Exception as error:  # rclpy raises several types for a wrongly typed value
         if type(error).__name__ in ('InvalidParameterTypeException',):
             value = given.value if given is not None else None
-            raise ValueError(f'{where} = {value!r}: must be {_kind(default)}, like its '
+            raise ValueError(f'{where()} = {value!r}: must be {_kind(default)}, like its '
                              f'default {default!r}') from None
         raise
     if name.endswith(('_file', '_files')):
@@ -101,7 +103,7 @@ def _check_input_files(where, value):
     from servobot_sim.model.paths import resolve
     for path in (value if isinstance(value, list) else [value]):
         if path and not os.path.isfile(resolve(path)):
-            raise ValueError(f'{where} = {path!r}: no such file (looked in the working '
+            raise ValueError(f'{where()} = {path!r}: no such file (looked in the working '
                              'directory, $SERVOBOT_ROOT and the installed params/)')
 
 

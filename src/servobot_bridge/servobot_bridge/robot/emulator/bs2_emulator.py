@@ -396,16 +396,19 @@ def check_start_pose(pose: tuple, arena: Arena) -> None:
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('--link', required=True, help='path of the symlink to the pty')
     parser.add_argument('--design', required=True, help='design YAML fitted on the robot')
-    parser.add_argument('--environment', default='params/environments/open_arena.yaml')
+    parser.add_argument('--environment', default='params/environments/open_arena.yaml',
+                        help='the floor the robot walks on (environment YAML)')
     parser.add_argument('--gaits', default='params/gaits.yaml',
                         help="the robot's true gait table (params/gaits.yaml format)")
     parser.add_argument('--light-calibration', default='params/light_calibration.yaml',
                         help="the robot's true light sensors: RCTIME reading against "
                              'distance (params/light_calibration.yaml format)')
-    parser.add_argument('--sensor-base', default='params/sensor_base.yaml')
+    parser.add_argument('--sensor-base', default='params/sensor_base.yaml',
+                        help="the robot's sensor mounts (params/sensor_base.yaml format)")
     parser.add_argument('--seed', type=int, default=0, help='start pose and gait noise')
     parser.add_argument('--start-pose', metavar='X,Y,HEADING_DEG',
                         help='start here instead of the seeded start: x and y in cm in the '
@@ -422,14 +425,17 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                         help='probability that a byte sent is lost')
     parser.add_argument('--noise-rate', type=float, default=0.0,
                         help='probability per cycle of a burst of random bytes to the host')
-    parser.add_argument('--unplug-after-s', type=float, default=0.0)
-    parser.add_argument('--unplug-for-s', type=float, default=2.0)
+    parser.add_argument('--unplug-after-s', type=float, default=0.0,
+                        help='unplug the cable after this long (0: never)')
+    parser.add_argument('--unplug-for-s', type=float, default=2.0,
+                        help='for this long, then plug it in again')
     parser.add_argument('--duration-s', type=float, default=0.0,
                         help='stop after this long (0: run until stopped)')
     parser.add_argument('--start-delay-s', type=float, default=0.0,
                         help='wait this long (or until SIGUSR1) after creating the line '
                              'before the first cycle')
-    parser.add_argument('--exit-on-target', action='store_true')
+    parser.add_argument('--exit-on-target', action='store_true',
+                        help='stop once the robot reaches the target')
     parser.add_argument('--events', help='write one JSON line per event to this file')
     args = parser.parse_args(argv)
     if not 0 < args.time_scale <= 1:
