@@ -90,6 +90,31 @@ def test_quick_protocol_end_to_end(tmp_path):
     assert (tmp_path / 'report' / 'results.md').read_text() == report
 
 
+def test_an_interrupted_experiment_gives_its_own_advice_to_resume(tmp_path):
+    import os
+    import signal
+    import time
+    command = [executable('servobot_ga', 'experiment'), '--protocol', 'quick',
+               '--experiments', 'base', '--environments', 'central_mountain', '--runs', '1',
+               '--out', str(tmp_path / 'runs'), '--report', str(tmp_path / 'report'),
+               '--params', str(PARAMS)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, env=ros_env(new_domain_id()), cwd=ROOT,
+                               start_new_session=True)
+    # Its coordinator's first checkpoint is written before its workers start.
+    checkpoint = tmp_path / 'runs' / 'quick' / 'base' / 'central_mountain' / 'run0' / \
+        'checkpoint.npz'
+    deadline = time.monotonic() + 120
+    while not checkpoint.exists() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the terminal signals the whole group
+    out, _ = process.communicate(timeout=120)
+    assert process.returncode == 130, out
+    # The coordinator's own advice (resume:=true) is the experiment's here.
+    assert 'resume:=true' not in out, out
+    assert out.count('run the same command again to resume') == 2, out  # both of them
+
+
 def test_two_runs_at_once_over_one_pool_equal_the_runs_alone(tmp_path):
     from harness import read_stats
     env = ros_env(new_domain_id())

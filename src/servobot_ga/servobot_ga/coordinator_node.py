@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import math
+import os
 import pathlib
 import sys
 import time
@@ -275,11 +276,17 @@ class Coordinator(Node):
 
 
 def interrupted(node: Coordinator | None) -> int:
-    """Checkpoint after Ctrl-C or SIGTERM and say how to resume; return the exit code."""
+    """
+    Checkpoint after Ctrl-C or SIGTERM and say how to resume; return the exit code.
+
+    The advice is resume:=true, or $SERVOBOT_RESUME_HINT where a command that runs
+    coordinators resumes them itself (experiment).
+    """
     if node is not None:
         node.checkpoint()
+        hint = os.environ.get('SERVOBOT_RESUME_HINT') or 'resume with resume:=true'
         print(f'interrupted: checkpoint of generation {node.ga.generation} in '
-              f'{node.folder.checkpoint}; resume with resume:=true', file=sys.stderr)
+              f'{node.folder.checkpoint}; {hint}', file=sys.stderr)
     return 0  # a stop the user asked for, with nothing lost, is a clean exit
 
 

@@ -27,6 +27,10 @@ from servobot_ga.lab import variations
 from servobot_ga.lab.protocols import EXPERIMENTS, FAMILY_FOLDER, PAIR_RULES, PROTOCOLS, RUN_COUNTS
 from servobot_ga.run.folder import RunFolder
 
+# How an interrupted experiment resumes; its coordinators say so too (in place of their
+# own advice, resume:=true, which the experiment gives them itself).
+RESUME_HINT = 'run the same command again to resume'
+
 if TYPE_CHECKING:
     from servobot_sim.evaluate_designs.local_workers import LocalWorkers
 
@@ -260,7 +264,8 @@ class Experiment:
                     if run.folder.exists() and not run.files.checkpoint.exists():
                         shutil.rmtree(run.folder)  # it died before its first checkpoint
                     run.folder.parent.mkdir(parents=True, exist_ok=True)
-                    running[subprocess.Popen(self.command(run))] = (run, time.monotonic())
+                    running[subprocess.Popen(self.command(run), env=dict(
+                        os.environ, SERVOBOT_RESUME_HINT=RESUME_HINT))] = (run, time.monotonic())
                 time.sleep(0.2)
                 for process in [p for p in running if p.poll() is not None]:
                     run, t0 = running.pop(process)
@@ -270,7 +275,7 @@ class Experiment:
                                          f'with {process.returncode}')
                     if not run.finished():  # stopped by a signal of its own, checkpoint kept
                         raise SystemExit(f'interrupted: the coordinator for {run.folder} '
-                                         'stopped early; run the same command again to resume')
+                                         f'stopped early; {RESUME_HINT}')
                     done += 1
                     elapsed = time.monotonic() - started
                     left = elapsed / done * (len(todo) - done)
@@ -278,7 +283,7 @@ class Experiment:
                           f'{time.monotonic() - t0:.1f} s; {elapsed / 60:.1f} min so far, '
                           f'about {left / 60:.1f} min left', flush=True)
         except KeyboardInterrupt:
-            print('interrupted: run the same command again to resume', flush=True)
+            print(f'interrupted: {RESUME_HINT}', flush=True)
             raise SystemExit(130)
         finally:
             for process, (run, t0) in running.items():
