@@ -25,14 +25,13 @@ import time
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from servobot_msgs.msg import GenerationStats
-from servobot_sim.cli import cli_error
 from servobot_sim.design_message import design_to_msg
 from servobot_sim.evaluate_designs.client import Dispatcher, NoWorkersError
 from servobot_sim.evaluate_designs.local_workers import LocalWorkers
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.evaluation import load_scenario
 from servobot_sim.model.fitness import FitnessSettings
-from servobot_sim.ros_util import (check_params_files, check_stop, declare, help_asked,
+from servobot_sim.ros_util import (check_stop, declare, help_asked,
                                    LATCHED, reject_unknown_parameters, shut_down_ros,
                                    start_ros, stop_raising, Stopped)
 
@@ -295,10 +294,6 @@ def main(args: list[str] | None = None) -> None:
     if help_asked(argv):
         print(help_text())  # and start no run
         sys.exit(0)
-    try:
-        check_params_files(argv)
-    except ConfigError as error:
-        cli_error(error)
     start_ros(args)  # from now on a signal is never rclpy's or Python's KeyboardInterrupt
     node: Coordinator | None = None
     code = 0

@@ -515,12 +515,19 @@ def teardown_watchdog(timeout_s: float = TEARDOWN_TIMEOUT_S) -> Iterator[None]:
 
 def start_ros(args: Sequence[str] | None) -> StopRequest:
     """
-    install_stop_request, then rclpy.init without rclpy's signal handlers; return the flag.
+    Check the command line, install_stop_request, then rclpy.init without rclpy's handlers.
 
+    Returns the stop flag. Bad arguments or a missing or malformed params file
+    stop the process with one line (exit 2) before rcl reads them.
     -h and --help are kept from rcl, which refuses them among its own arguments;
     a node answers them once it has declared its parameters.
     """
-    check_ros_arguments(sys.argv if args is None else args)
+    argv = sys.argv if args is None else args
+    try:
+        check_params_files(argv)  # first: rcl's parse of the arguments reads them too
+    except ValueError as error:
+        cli_error(error)
+    check_ros_arguments(argv)
     stop = install_stop_request()
     rclpy.init(args=without_help(args), signal_handler_options=SignalHandlerOptions.NO)
     return stop
@@ -545,17 +552,16 @@ def check_ros_arguments(argv: Sequence[str]) -> None:
             cli_error(f'{program}: argument {arg!r} outside --ros-args; a node takes its '
                       f'settings as parameters after it: {program} --ros-args -p NAME:=VALUE '
                       '(--help lists them)')
+    # Parsed here rather than by rclpy.init, which raises a bare RCLError for a malformed
+    # argument and logs an rcl error line besides.
     try:
         rclpy.utilities.remove_ros_args(without_help(argv))
-    except Exception as error:  # rclpy's UnknownROSArgsError, RCLInvalidROSArgsError
-        name = type(error).__name__
-        if name == 'UnknownROSArgsError':
-            cli_error(f'{program}: unknown ROS arguments {error}; a parameter is given as '
-                      '-p NAME:=VALUE and a file as --params-file FILE')
-        if name == 'RCLInvalidROSArgsError':
-            detail = str(error).split(', at /')[0].removeprefix('Failed to parse ROS arguments: ')
-            cli_error(f'{program}: {detail} (write -p NAME:=VALUE)')
-        raise
+    except _rclpy.UnknownROSArgsError as error:
+        cli_error(f'{program}: unknown ROS arguments {error}; a parameter is given as '
+                  '-p NAME:=VALUE and a file as --params-file FILE')
+    except _rclpy.RCLInvalidROSArgsError as error:
+        detail = str(error).split(', at /')[0].removeprefix('Failed to parse ROS arguments: ')
+        cli_error(f'{program}: {detail} (write -p NAME:=VALUE)')
 
 
 def shut_down_ros(node: Node | None) -> None:
@@ -587,10 +593,6 @@ def spin_node(factory: Callable[[], NodeType], args: list[str] | None = None,
     the node's other entities (parameter services, timers) are then served by
     the executor when that service is idle and at least every STOP_POLL_S.
     """
-    try:
-        check_params_files(sys.argv if args is None else args)
-    except ValueError as error:
-        cli_error(error)
     stop = start_ros(args)
     node = None
     try:

@@ -27,7 +27,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import QosDurability, QosReliability
-from servobot_sim.ros_util import (check_params_files, declare, reject_unknown_parameters,
+from servobot_sim.ros_util import (declare, reject_unknown_parameters,
                                    shut_down_ros, start_ros, stop_requested)
 
 from servobot_bridge.bags.bag_files import BagError, check_bag, open_bag, read_messages
@@ -152,7 +152,6 @@ def main(args: list[str] | None = None) -> None:
     player = None
     code = 0
     try:
-        check_params_files(sys.argv if args is None else args)
         start_ros(args)
         player = Player(args)
         player.play(stop_requested)
