@@ -194,6 +194,14 @@ def test_sigint_mid_session_leaves_a_complete_bag(procs, tmp_path):
     steps = assert_recorded_until([bag], rec.stopped_at - 0.4, rec)
     messages, _ = mcap_contents(bag)
     assert len(messages['/sensor_state']) == len(steps)
+    # A bag of neither /pose nor /generation_stats (this one, or the bridge's) has nothing
+    # to draw: one line, not its SensorState messages read as GenerationStats.
+    plots = subprocess.run([executable('servobot_ga', 'bag_plots'), str(bag), '--out',
+                            str(tmp_path / 'plots')], capture_output=True, text=True,
+                           timeout=60)
+    assert plots.returncode == 2, plots.stderr
+    assert plots.stderr == (f'error: bag {bag} has neither /pose nor /generation_stats '
+                            'messages: nothing to draw\n')
 
 
 def test_sigkill_loses_only_the_last_moments_and_recovers(procs, tmp_path):

@@ -13,8 +13,11 @@ from test_coordinator import SMALL
 
 
 def test_worker_groups_keep_workers_apart(procs, tmp_path):
-    procs.start('ours', worker_command('group_worker', worker_group='lab_a'))
-    procs.start('theirs', worker_command('root_worker'))
+    ours = procs.start('ours', worker_command('group_worker', worker_group='lab_a'))
+    theirs = procs.start('theirs', worker_command('root_worker'))
+    # Each worker's log names the service it serves in full, as a coordinator finds it.
+    wait_for(lambda: 'serving /lab_a/group_worker/evaluate_designs' in log_text(ours)
+             and 'serving /root_worker/evaluate_designs' in log_text(theirs), 60, 'the workers')
     coordinator = procs.start('coordinator', coordinator_command(
         tmp_path / 'runs', 'grouped', local_workers=0, min_workers=1, worker_group='lab_a',
         **SMALL))

@@ -298,9 +298,13 @@ def read_messages(reader: Reader, topics: Collection[str] | None = None,
     """
     Yield (connection, timestamp_ns, raw CDR bytes) in time order; errors name the bag.
 
+    topics: only these (none of them recorded: nothing); None or empty: every topic.
+
     skip: damaged chunks (check_bag) whose time ranges are left out.
     """
     connections = [c for c in reader.connections if not topics or c.topic in topics]
+    if topics and not connections:
+        return  # rosbags reads every topic when given no connections
     windows: list[tuple[int | None, int | None]] = []
     start = None
     for chunk in sorted(skip, key=lambda c: c.start_ns):

@@ -23,7 +23,11 @@ from servobot_sim.cli import cli_error
 
 
 def bag_series(bag_path: str | pathlib.Path) -> dict[str, Any]:
-    """Return {'pose': (N, 3) x_cm, y_cm, theta; 'stats': [records]} decoded from a bag."""
+    """
+    Return {'pose': (N, 3) x_cm, y_cm, theta; 'stats': [records]} decoded from a bag.
+
+    BagError when the bag holds neither topic.
+    """
     store = project_typestore()
     reader = open_bag(bag_path)
     poses, stats = [], []
@@ -39,6 +43,9 @@ def bag_series(bag_path: str | pathlib.Path) -> dict[str, Any]:
                           / message.max_possible_fitness,
                           'mean_pct': 100.0 * message.mean_fitness
                           / message.max_possible_fitness})
+    if not poses and not stats:
+        raise BagError(f'bag {bag_path} has neither /pose nor /generation_stats messages: '
+                       'nothing to draw')
     return {'pose': np.array(poses).reshape(-1, 3), 'stats': stats}
 
 
@@ -95,6 +102,4 @@ def write_plots(series: Mapping[str, Any], out: str | pathlib.Path, environment:
     if series['stats']:
         plot_fitness(series['stats'], out / 'fitness.png', 'fitness from the bag')
         written.append(out / 'fitness.png')
-    if not written:
-        raise BagError('the bag has neither /pose nor /generation_stats messages')
     return written

@@ -36,7 +36,8 @@ PARAMETERS = (
     Parameter('environment_file', 'params/environments/central_mountain.yaml',
               'Environment YAML (params/environments/).'),
     Parameter('extra_environment_files', [''], 'Further environments: every individual is '
-              'scored in each (fitness = the mean), for one evolution over several.'),
+              'scored in each (fitness = the mean), for one evolution over several. '
+              "The default [''] is none (a ROS list parameter cannot be declared empty)."),
     Parameter('gaits_file', 'params/gaits.yaml', 'Gait table YAML.'),
     Parameter('sensor_base_file', 'params/sensor_base.yaml', 'Sensor base geometry YAML.'),
     Parameter('output_dir', 'results', 'Folder that holds one sub-folder per run.'),

@@ -125,7 +125,8 @@ class Worker(Node):
         self.window_compute_s = 0.0
         self.window_requests = 0
         self.timer = self.create_timer(self.log_period_s, self.log_throughput)
-        self.get_logger().info(f'serving {self.service.srv_name}')
+        # The full name, as coordinators find it (~/evaluate_designs names no node).
+        self.get_logger().info(f'serving {self.resolve_service_name(self.service.srv_name)}')
 
     def _warm_up(self):
         # Compile (or load from numba's cache) before the first request arrives, in
