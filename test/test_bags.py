@@ -202,6 +202,14 @@ def test_sigint_mid_session_leaves_a_complete_bag(procs, tmp_path):
     assert plots.returncode == 2, plots.stderr
     assert plots.stderr == (f'error: bag {bag} has neither /pose nor /generation_stats '
                             'messages: nothing to draw\n')
+    # A topic to play that the bag does not hold (a typo) is refused, naming what it holds.
+    play = procs.start('player', [executable('servobot_bridge', 'player'), '--ros-args',
+                                  '-p', f'bag_paths:=[{bag}]', '-p', 'topics:=[/sensor_sate]',
+                                  '-p', 'loop:=true'])
+    assert play.wait(timeout=30) == 2
+    errors = [line for line in log_text(play).splitlines() if line.startswith('error:')]
+    assert errors == ["error: node player: parameter 'topics': /sensor_sate in none of the "
+                      'bags (they hold /sensor_state)'], log_text(play)
 
 
 def test_sigkill_loses_only_the_last_moments_and_recovers(procs, tmp_path):
