@@ -227,6 +227,12 @@ def test_sigkill_loses_only_the_last_moments_and_recovers(procs, tmp_path):
     steps = assert_recorded_until([recovered], rec.stopped_at - 0.2 - 0.3, rec)
     assert recover.stdout.splitlines()[-1] == \
         f'recovered {len(steps)} messages into {recovered}', recover.stdout
+    # The same command again would overwrite: refused, naming what to change.
+    again = subprocess.run([executable('servobot_bridge', 'bag_recover'), str(bag)],
+                           capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and again.stderr == (
+        f'error: bag path {recovered} exists already (nothing was overwritten); name another '
+        'OUTPUT (bag_recover BAG OUTPUT)\n'), again.stderr
     # What was flushed came in chunks flush_period_s apart (0.3 s leaves room for a loaded
     # machine): the bound above, whatever the phase of the last flush to the kill.
     ends = chunk_end_times(next(bag.glob('*.mcap')))
@@ -265,7 +271,8 @@ def test_clear_errors_and_nothing_overwritten(procs, tmp_path):
     (taken / 'metadata.yaml').write_text('precious')
     rec = recorder(procs, 'exists', taken)
     assert rec.wait(timeout=30) == 2
-    assert 'exists already' in log_text(rec) and str(taken) in log_text(rec)
+    assert f'bag path {taken} exists already (nothing was overwritten); choose another ' \
+        'bag_path' in log_text(rec)
     assert (taken / 'metadata.yaml').read_text() == 'precious'
 
     rec = recorder(procs, 'unwritable', '/proc/x/bag')

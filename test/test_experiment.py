@@ -53,6 +53,10 @@ def test_quick_protocol_end_to_end(tmp_path):
         assert section in report
     assert len(re.findall(r'^\d\. \*\*.*: (holds|differs|not testable)\.\*\*', report,
                           re.MULTILINE)) == 5
+    # Every link resolves; the other protocols' reports, not written here, are named with
+    # the command that writes them instead.
+    assert_links_resolve(tmp_path / 'report' / 'results.md')
+    assert 'sensitivity.md, which `--protocol sensitivity` writes' in report
     figures = tmp_path / 'report' / 'results'
     for name in ('fitness_random_two.png', 'paths_double_ridge.png', 'generality.png',
                  'success.png', 'fitness_combined.png', 'fitness_central_mountain_tall.png',

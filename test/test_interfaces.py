@@ -245,7 +245,8 @@ def test_params_files_name_the_node_and_allow_wildcards(procs, tmp_path):
     ('servobot_sim', 'plot_environments'), ('servobot_sim', 'bench_sim'),
     ('servobot_ga', 'bench_dispatch'), ('servobot_ga', 'bench_stack'),
     ('servobot_ga', 'bench_unequal'), ('servobot_bridge', 'bench_recorder'),
-    ('servobot_bridge', 'bench_bridge'), ('servobot_bridge', 'bs2_emulator')])
+    ('servobot_bridge', 'bench_bridge'), ('servobot_bridge', 'bs2_emulator'),
+    ('servobot_bridge', 'mounting_sheet')])
 def test_tools_help_describes_every_option_and_its_default(package, name):
     import re
     import subprocess

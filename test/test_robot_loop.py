@@ -89,7 +89,8 @@ def walked_trials(tmp_path):
                     reason='bs2_emulator has no --gaits option: it cannot play a robot whose '
                            'gaits differ from the simulator\'s')
 def test_fitting_emulated_trials_recovers_the_emulators_truth(procs, tmp_path):
-    start_robot(procs, tmp_path, '--gaits', str(TRUTH))
+    tracked = tmp_path / 'tracked.csv'
+    start_robot(procs, tmp_path, '--gaits', str(TRUTH), '--trials-csv', str(tracked))
     # Two gaits, not all 16, to keep the test short: 7 (left_2) walks 20 % less far on
     # this robot than in the shipped table, 0 (left_40) walks as shipped.
     gaits, trials, cycles = [7, 0], 6, 3
@@ -100,11 +101,21 @@ def test_fitting_emulated_trials_recovers_the_emulators_truth(procs, tmp_path):
     walked = walked_trials(tmp_path)
     # Exactly the commanded cycles, gait by gait: the robot stopped after each trial.
     assert [(g, n) for g, n, *_ in walked] == [(g, cycles) for g in gaits for _ in range(trials)]
-    csv = tmp_path / 'measured.csv'
-    csv.write_text('gait,cycles,x_cm,y_cm,heading_deg\n' + ''.join(
-        f'{g},{n},{x:.2f},{y:.2f},{h:.2f}\n' for g, n, x, y, h in walked))
+    # The emulator's tracker (--trials-csv, what the README tells a user to fit) wrote
+    # the same trials, each end pose in its start's frame, as this test reads them from
+    # the event log.
+    # (A trial's row is written at the cycle standing still after it.)
+    wait_for(lambda: len(tracked.read_text().splitlines()) == len(walked) + 1, 30,
+             'the tracker\'s last trial')
+    rows = tracked.read_text().splitlines()
+    assert rows[0] == 'gait,cycles,x_cm,y_cm,heading_deg'
+    assert len(rows) - 1 == len(walked)
+    for row, (g, n, x, y, h) in zip(rows[1:], walked):
+        gait, count, *pose = row.split(',')
+        assert (int(gait), int(count)) == (g, n)
+        assert np.allclose([float(v) for v in pose], [x, y, h], atol=2e-3), (row, x, y, h)
     out = tmp_path / 'fitted.yaml'
-    fit = subprocess.run([executable('servobot_bridge', 'fit_gaits'), '--trials', str(csv),
+    fit = subprocess.run([executable('servobot_bridge', 'fit_gaits'), '--trials', str(tracked),
                           '--out', str(out), '--unmeasured-from', str(PARAMS / 'gaits.yaml')],
                          capture_output=True, text=True, timeout=120)
     assert fit.returncode == 0, fit.stderr
@@ -165,6 +176,20 @@ def test_gait_trial_asks_for_poses_or_reads_them_and_records_a_bag(procs, tmp_pa
                      '-p', 'cycles:=2', '-p', f'poses_csv:={tmp_path / "asked.csv"}')
     assert run.returncode == 2 and 'poses_csv row 1 is gait 3' in run.stderr
     assert len(walked_trials(tmp_path)) == 4 and emulator.poll() is None
+
+
+def test_a_run_without_a_bridge_leaves_no_bag_in_the_way(procs, tmp_path):
+    # No bridge, no robot: the first trial waits frame_timeout_s (its default) for a
+    # sensor state, then fails; its empty bag is removed, so the same command runs again.
+    for attempt in range(2):
+        run = gait_trial(procs, tmp_path, 'nobridge', '-p', 'walk_only:=true')
+        assert run.returncode == 2, run.stderr
+        errors = [line for line in run.stderr.splitlines() if line.startswith('error:')]
+        assert errors == [
+            'error: no sensor_state for 5 s during gait 0: is the bridge running and the robot '
+            f'connected? (no trial was recorded: the empty bag {tmp_path / "nobridge"} is '
+            'removed)'], (attempt, run.stderr)
+        assert not (tmp_path / 'nobridge').exists()
 
 
 def test_the_readmes_reassessment_numbers():

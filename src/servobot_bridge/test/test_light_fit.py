@@ -77,6 +77,15 @@ def test_too_few_readings_and_no_dark():
     assert dark == 30000
 
 
+def test_one_kind_alone_is_refused_naming_the_other():
+    # The table (and the bridge) needs both kinds: readings of one lamp say which is missing.
+    rows = [r for r in synthetic_rows(np.random.default_rng(3)) if r[0] != 'infrared']
+    with pytest.raises(CalibrationFitError) as error:
+        fit_calibration(rows)
+    assert str(error.value) == ('infrared: no readings (the table holds both kinds, infrared '
+                                'and ultraviolet: measure both lamps)')
+
+
 def test_cli_writes_a_table_the_bridge_loads(tmp_path, capsys):
     path = tmp_path / 'readings.csv'
     rows = synthetic_rows(np.random.default_rng(3))

@@ -37,6 +37,10 @@ class BagError(RuntimeError):
     """A bag cannot be written or read; the message names the bag and the reason."""
 
 
+class BagExistsError(BagError):
+    """A bag to write is there already: each command says which of its options to change."""
+
+
 def project_typestore() -> Typestore:
     """Return the ROS 2 Jazzy type store plus every servobot_msgs message."""
     from ament_index_python.packages import get_package_share_directory
@@ -194,8 +198,8 @@ class BagWriter:
         self.max_duration_ns = max_duration_ns
         self.typestore = typestore or project_typestore()
         for existing in self._candidates():
-            raise BagError(f'bag path {existing} exists already; choose another bag_path '
-                           '(nothing was overwritten)')
+            raise BagExistsError(f'bag path {existing} exists already (nothing was '
+                                 'overwritten)')
         self.parts = []
         self.topics = {}
         self.writer = None

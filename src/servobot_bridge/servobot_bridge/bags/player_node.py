@@ -55,8 +55,10 @@ class Player(Node):
         self.rate = declare(self, 'rate', 1.0, 'Time scale: 2.0 plays twice as fast; 0 as '
                             'fast as possible.', lo=0.0, hi=1e6)
         self.loop = declare(self, 'loop', False, 'Replay from the start when done.')
-        topics = declare(self, 'topics', [''], 'Topics to play; empty: all.')
-        remaps = declare(self, 'remap', [''], 'Renames, from=to, e.g. /pose=/replay/pose.')
+        # [''], not []: a ROS list parameter cannot be declared empty.
+        topics = declare(self, 'topics', [''], "Topics to play; empty (the default ['']): all.")
+        remaps = declare(self, 'remap', [''], 'Renames, from=to, e.g. /pose=/replay/pose; '
+                         "the default [''] renames none.")
         self.start_delay_s = declare(self, 'start_delay_s', 0.5,
                                      'Wait this long for subscribers before playing (s).',
                                      lo=0.0, hi=3600.0)

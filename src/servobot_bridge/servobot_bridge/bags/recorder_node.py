@@ -18,7 +18,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from servobot_sim.ros_util import declare, reject_unknown_parameters, spin_node
 
-from servobot_bridge.bags.bag_files import BagError, BagWriter
+from servobot_bridge.bags.bag_files import BagError, BagExistsError, BagWriter
 from servobot_bridge.bags.ros_types import message_class, parse_assignments
 
 DEFAULT_TOPICS = ['/sensor_state', '/gait_command', '/pose', '/generation_stats']
@@ -54,6 +54,8 @@ class Recorder(Node):
             raise ValueError("node recorder: parameter 'bag_path' is required")
         try:
             self.bag = BagWriter(self.bag_path, storage, int(max_mb * 1e6), int(max_s * 1e9))
+        except BagExistsError as error:
+            raise ValueError(f'node recorder: {error}; choose another bag_path') from None
         except BagError as error:
             raise ValueError(f'node recorder: {error}') from None
         self.subscriptions_by_topic = {}

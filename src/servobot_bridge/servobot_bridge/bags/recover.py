@@ -14,7 +14,7 @@ import sys
 
 from servobot_sim.cli import cli_error
 
-from servobot_bridge.bags.bag_files import BagError, open_bag, recover_bag
+from servobot_bridge.bags.bag_files import BagError, BagExistsError, open_bag, recover_bag
 
 
 def recover_main(argv: Sequence[str] | None = None) -> None:
@@ -28,6 +28,8 @@ def recover_main(argv: Sequence[str] | None = None) -> None:
     output = args.output or args.bag.rstrip('/') + '_recovered'
     try:
         count, damaged = recover_bag(args.bag, output)
+    except BagExistsError as error:
+        cli_error(f'{error}; name another OUTPUT (bag_recover BAG OUTPUT)')
     except BagError as error:
         cli_error(error)
     origin = min([m.start_ns for m in damaged] + ([open_bag(output).start_time] if count else []),

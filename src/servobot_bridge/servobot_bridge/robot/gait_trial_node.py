@@ -21,6 +21,8 @@ Everything goes into a rosbag2 bag: every command sent, every sensor state
 received and one servobot_msgs/GaitTrial per trial (topic /gait_trial/trial);
 the trials are also written to `<bag_path>.csv` for fit_gaits. A trial that
 has finished is never lost: the bag and the CSV are complete after Ctrl-C.
+A bag that ends without a trial (no bridge answered, Ctrl-C before the first
+one ended) is removed, so that the same command can be run again.
 
 Ctrl-C and SIGTERM only set a flag (ros_util.install_stop_request), read
 between the trial loop's spins (each 0.02 s): rclpy's own handlers shut the
@@ -33,6 +35,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 import math
+import shutil
 import sys
 import time
 from typing import Any
@@ -48,7 +51,7 @@ from servobot_sim.model.gaits import NUM_GAITS
 from servobot_sim.ros_util import (check_stop, declare, RELIABLE, reject_unknown_parameters,
                                    shut_down_ros, start_ros, stop_raising, Stopped)
 
-from servobot_bridge.bags.bag_files import BagError, BagWriter
+from servobot_bridge.bags.bag_files import BagError, BagExistsError, BagWriter
 from servobot_bridge.robot.gait_fit import read_trials_csv, TRIAL_COLUMNS, write_trials_csv
 
 TRIAL_TOPIC = '/gait_trial/trial'
@@ -114,9 +117,12 @@ class GaitTrialNode(Node):
             self.bag.add_topic('/gait_command', 'servobot_msgs/msg/GaitCommand')
             self.bag.add_topic('/sensor_state', 'servobot_msgs/msg/SensorState', reliable=False)
             self.bag.add_topic(TRIAL_TOPIC, 'servobot_msgs/msg/GaitTrial')
+        except BagExistsError as error:
+            raise ValueError(f'node gait_trial: {error}; choose another bag_path') from None
         except BagError as error:
             raise ValueError(f'node gait_trial: {error}') from None
         self.rows = []
+        self.trials_saved = 0
         self.command_pub = self.create_publisher(GaitCommand, 'gait_command', RELIABLE)
         self.trial_pub = self.create_publisher(GaitTrial, '~/trial', RELIABLE)
         self.create_subscription(SensorState, 'sensor_state', self.on_state,
@@ -213,6 +219,7 @@ class GaitTrialNode(Node):
         self.trial_pub.publish(trial)
         self.record(TRIAL_TOPIC, trial)
         self.bag.flush()
+        self.trials_saved += 1
 
     def run(self) -> None:
         """Walk the trials one after the other; every finished trial is in the bag at once."""
@@ -231,10 +238,17 @@ class GaitTrialNode(Node):
                                                      f' and {self.bag_path}.csv ('
                                                      f'{",".join(TRIAL_COLUMNS)})'))
 
+    def created_an_empty_bag(self) -> bool:
+        """Whether this node created its bag and has saved no trial in it."""
+        return getattr(self, 'bag', None) is not None and not self.trials_saved
+
     def destroy_node(self) -> None:
         if getattr(self, 'bag', None) is not None:
+            empty = self.created_an_empty_bag()
             self.bag.close()
             self.bag = None
+            if empty:  # the node's own new folder, nothing a user made
+                shutil.rmtree(self.bag_path, ignore_errors=True)
         return super().destroy_node()
 
 
@@ -246,8 +260,12 @@ def main(args: list[str] | None = None) -> None:
         node = GaitTrialNode()
         node.run()
     except (Stopped, EOFError):
-        pass
+        if node is not None and node.created_an_empty_bag():
+            print(f'gait_trial: stopped before the first trial ended; the empty bag '
+                  f'{node.bag_path} is removed', file=sys.stderr)
     except (ValueError, TrialError) as error:
+        if node is not None and node.created_an_empty_bag():
+            error = f'{error} (no trial was recorded: the empty bag {node.bag_path} is removed)'
         cli_error(error)
     finally:
         shut_down_ros(node)

@@ -99,7 +99,8 @@ def fit_calibration(rows: list, min_readings: int = DEFAULT_MIN_READINGS,
     for name in KINDS:
         mine = [(d, r) for kind, d, r in rows if kind == name]
         if not mine:
-            problems.append(f'{name}: no readings')
+            problems.append(f'{name}: no readings (the table holds both kinds, '
+                            'infrared and ultraviolet: measure both lamps)')
             continue
         distances, readings = np.array(mine, dtype=np.float64).T
         fit = fit_kind(distances, readings)

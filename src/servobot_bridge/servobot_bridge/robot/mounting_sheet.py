@@ -165,11 +165,17 @@ def sheet_markdown(rows: Sequence[Mapping[str, Any]], designs: DesignBatch, titl
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--design', required=True)
-    parser.add_argument('--out', required=True, help='output path without extension')
-    parser.add_argument('--sensor-base', default='params/sensor_base.yaml')
-    parser.add_argument('--calibration', default='params/light_calibration.yaml')
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--design', required=True, default=argparse.SUPPRESS,
+                        help='design YAML to mount (a run\'s validated_design.yaml)')
+    parser.add_argument('--out', required=True, default=argparse.SUPPRESS,
+                        help='output path without extension: OUT.png and OUT.md are written')
+    parser.add_argument('--sensor-base', default='params/sensor_base.yaml',
+                        help='sensor base geometry YAML: where each sensor mounts')
+    parser.add_argument('--calibration', default='params/light_calibration.yaml',
+                        help='light calibration YAML, for the RCTIME cutoff of each light '
+                             'sensor at its range')
     args = parser.parse_args(argv)
     try:
         designs = load_design(resolve(args.design))

@@ -18,7 +18,8 @@ instead of the seeded start in the environment's start region. Switches inject
 corrupted, dropped and noise bytes and an unplugged cable. It prints a line
 when the robot reaches the target and, when it stops, a JSON summary that
 says why the robot stood still when it did; --events writes one JSON line
-per event.
+per event, and --trials-csv each trial's end pose, as a user measures it on
+the bench (emulator/tracker.py).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ from servobot_sim.model.sensor_base import SENSOR_KINDS
 
 from servobot_bridge.robot.calibration import load_calibration
 from servobot_bridge.robot.emulator import bs2_model as bs2
+from servobot_bridge.robot.emulator.tracker import TrialTracker
 
 if TYPE_CHECKING:
     from servobot_sim.model.arena import Arena
@@ -247,6 +249,7 @@ class Emulator:
                            start_pose)
         self.line = Line(args.link)
         self.events = open(args.events, 'w') if args.events else None
+        self.tracker = TrialTracker(args.trials_csv) if args.trials_csv else None
         self.seq = 0
         self.reached = False
         self.started = threading.Event()
@@ -315,6 +318,7 @@ class Emulator:
             self.stats['gait_frames_rejected'] += reason != 'no_reply'
             self.log('miss', seq=self.seq, reason=reason, body=list(body), corrupted=hit)
         walking = gait is not None and gait != bs2.STOP_GAIT
+        before = tuple(self.world.robot.pose)  # an array the step changes in place
         if walking:
             t += self.program_s(bs2.walk_s())
             sleep_until(t)
@@ -326,6 +330,8 @@ class Emulator:
         self.line.drop_until(time.monotonic())  # what came after SERIN: lost
         self.stats['bytes_lost_outside_serin'] = self.line.lost
         x, y, theta = self.world.robot.pose
+        if self.tracker is not None:
+            self.tracker.cycle(walking, -1 if gait is None else gait, before, (x, y, theta))
         self.log('cycle', seq=self.seq, walking=walking, gait=-1 if gait is None else gait,
                  valid=gait is not None, x=x, y=y, theta=theta,
                  distance=self.world.robot.distance_to_target())
@@ -366,6 +372,8 @@ class Emulator:
                         break
         finally:
             self.line.unplug()
+            if self.tracker is not None:
+                self.tracker.close()
             summary = {**self.stats, 'reached': self.reached}
             self.log('stats', **summary)
             print(json.dumps(summary), flush=True)
@@ -437,6 +445,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--exit-on-target', action='store_true',
                         help='stop once the robot reaches the target')
     parser.add_argument('--events', help='write one JSON line per event to this file')
+    parser.add_argument('--trials-csv', help='a tracker: write each trial\'s end pose in its '
+                        'start\'s frame to this CSV, as gait_trial\'s poses_csv and '
+                        'fit_gaits --trials read it (a trial: a run of walking cycles of one '
+                        'gait)')
     args = parser.parse_args(argv)
     if not 0 < args.time_scale <= 1:
         parser.error(f'--time-scale {args.time_scale}: must be in (0, 1]')

@@ -120,7 +120,8 @@ def write_report(experiment: Experiment, runs: Sequence[Run],
         combined_runs=len(combined), minutes=minutes, run_counts=counts,
         recorded=(len(timings), sum(timings.values()) / 60),
         ir_lamps={env: scenarios.for_run(first[env]).arena.ir_lights.tolist()
-                  for env in envs if env in first})
+                  for env in envs if env in first},
+        companions={name: (out / f'{name}.md').exists() for name in ('sensitivity', 'family')})
     path = out / 'results.md'
     path.write_text(markdown(data))
     return path

@@ -41,6 +41,9 @@ class ReportData:
     run_counts: Dict[str, int]  # planned runs per experiment
     recorded: tuple  # (run folders in timings.json, their minutes): reported or not
     ir_lamps: Dict[str, list]  # environment -> IR lamp positions (cm)
+    # The other protocols' reports beside this one (sensitivity.md, family.md): linked when
+    # written into the same folder, else named with the command that writes them.
+    companions: Dict[str, bool] = dataclasses.field(default_factory=dict)
 
 
 def _reached(share: float, starts: int) -> str:
@@ -104,9 +107,16 @@ def _header(d: ReportData) -> List[str]:
         f'Wall time of the runs this report holds, on this 2-core machine shared with other '
         f'work: **{total:.1f} min** (see [Wall time](#wall-time)).', '',
         'Which of the five claims survive the choices the paper leaves open (one changed at '
-        'a time): [sensitivity.md](sensitivity.md) (`--protocol sensitivity`). Evolution on 20 '
-        'random layouts and the elites on held-out ones: [family.md](family.md) (`--protocol '
-        'family`).', '']
+        f'a time): {_companion(d, "sensitivity")}. Evolution on 20 random layouts and the '
+        f'elites on held-out ones: {_companion(d, "family")}.', '']
+
+
+def _companion(d: ReportData, protocol: str) -> str:
+    """A link to another protocol's report in this folder, or how to write it there."""
+    name = f'{protocol}.md'
+    if d.companions.get(protocol):
+        return f'[{name}]({name}) (`--protocol {protocol}`)'
+    return f'{name}, which `--protocol {protocol}` writes (not in this folder yet)'
 
 
 def _base_tables(d: ReportData) -> List[str]:
