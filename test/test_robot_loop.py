@@ -330,3 +330,18 @@ def test_a_bad_start_pose_is_a_one_line_error(tmp_path, pose, error):
     assert run.returncode == 2 and run.stderr.count('\n') == 1, run.stderr
     assert run.stderr.startswith(error), run.stderr
     assert not (tmp_path / 'tty').exists()
+
+
+def test_unwritable_outputs_of_the_emulator_are_clear_errors(tmp_path):
+    emulator = [executable('servobot_bridge', 'bs2_emulator'), '--design', str(DESIGN)]
+    run = subprocess.run(emulator + ['--link', str(tmp_path / 'tty'), '--trials-csv',
+                                     '/proc/x/trials.csv'],
+                         capture_output=True, text=True, timeout=60)
+    assert (run.returncode, run.stderr) == (
+        2, 'error: /proc/x/trials.csv: cannot be created (No such file or directory)\n')
+    # A link in a folder that does not exist: argparse's usage, then the error.
+    run = subprocess.run(emulator + ['--link', str(tmp_path / 'none' / 'tty')],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and run.stderr.splitlines()[-1].endswith(
+        f'error: --link {tmp_path / "none" / "tty"}: its folder does not exist'), run.stderr
+    assert 'Traceback' not in run.stderr

@@ -452,6 +452,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if not 0 < args.time_scale <= 1:
         parser.error(f'--time-scale {args.time_scale}: must be in (0, 1]')
+    if not pathlib.Path(args.link).parent.is_dir():
+        parser.error(f'--link {args.link}: its folder does not exist')
     return args
 
 
@@ -461,6 +463,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         emulator = Emulator(args)
     except (ConfigError, StartPoseError) as error:
         cli_error(error)
+    except OSError as error:  # --events or --trials-csv
+        cli_error(f'{error.filename}: cannot be created ({error.strerror})')
     # Both explicitly: a shell's background job inherits SIGINT ignored.
     signal.signal(signal.SIGINT, _interrupt)
     signal.signal(signal.SIGTERM, _interrupt)

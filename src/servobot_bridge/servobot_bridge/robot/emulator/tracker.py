@@ -7,7 +7,7 @@ A trial is a run of walking cycles of one gait between cycles standing
 still (gait_trial stops the robot after each trial); its row is what
 gait_trial's `poses_csv` and fit_gaits' `--trials` read:
 `gait,cycles,x_cm,y_cm,heading_deg`, x forward and y to the left of the
-start pose, the heading change counter-clockwise in (-180, 180] degrees.
+start pose, the heading change counter-clockwise in [-180, 180) degrees.
 """
 
 from __future__ import annotations
