@@ -264,9 +264,10 @@ def main(args: list[str] | None = None) -> None:
             print(f'gait_trial: stopped before the first trial ended; the empty bag '
                   f'{node.bag_path} is removed', file=sys.stderr)
     except (ValueError, TrialError) as error:
+        removed = ''
         if node is not None and node.created_an_empty_bag():
-            error = f'{error} (no trial was recorded: the empty bag {node.bag_path} is removed)'
-        cli_error(error)
+            removed = f' (no trial was recorded: the empty bag {node.bag_path} is removed)'
+        cli_error(f'{error}{removed}')
     finally:
         shut_down_ros(node)
 

@@ -112,7 +112,7 @@ def _header(d: ReportData) -> List[str]:
 
 
 def _companion(d: ReportData, protocol: str) -> str:
-    """A link to another protocol's report in this folder, or how to write it there."""
+    """Return a link to another protocol's report in this folder, or how to write it there."""
     name = f'{protocol}.md'
     if d.companions.get(protocol):
         return f'[{name}]({name}) (`--protocol {protocol}`)'
