@@ -4,6 +4,8 @@ import pathlib
 import re
 import subprocess
 
+import pytest
+
 
 from harness import executable, new_domain_id, PARAMS, ros_env, ROOT
 
@@ -94,7 +96,13 @@ def test_quick_protocol_end_to_end(tmp_path):
     assert (tmp_path / 'report' / 'results.md').read_text() == report
 
 
-def test_an_interrupted_experiment_gives_its_own_advice_to_resume(tmp_path):
+def _as_a_background_job():
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # what `experiment ... &` in a script gets
+
+
+@pytest.mark.parametrize('stop', ['ctrl_c', 'sigterm'])
+def test_an_interrupted_experiment_gives_its_own_advice_to_resume(tmp_path, stop):
     import os
     import signal
     import time
@@ -104,14 +112,17 @@ def test_an_interrupted_experiment_gives_its_own_advice_to_resume(tmp_path):
                '--params', str(PARAMS)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                text=True, env=ros_env(new_domain_id()), cwd=ROOT,
-                               start_new_session=True)
+                               start_new_session=True, preexec_fn=_as_a_background_job)
     # Its coordinator's first checkpoint is written before its workers start.
     checkpoint = tmp_path / 'runs' / 'quick' / 'base' / 'central_mountain' / 'run0' / \
         'checkpoint.npz'
     deadline = time.monotonic() + 120
     while not checkpoint.exists() and time.monotonic() < deadline:
         time.sleep(0.02)
-    os.killpg(process.pid, signal.SIGINT)  # Ctrl-C: the terminal signals the whole group
+    if stop == 'ctrl_c':
+        os.killpg(process.pid, signal.SIGINT)  # the terminal signals the whole group
+    else:
+        process.send_signal(signal.SIGTERM)  # kill, timeout: the experiment alone
     out, _ = process.communicate(timeout=120)
     assert process.returncode == 130, out
     # The coordinator's own advice (resume:=true) is the experiment's here.

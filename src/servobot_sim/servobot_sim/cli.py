@@ -11,6 +11,7 @@ from collections.abc import Callable, Iterable, Sequence
 import ctypes
 import functools
 import importlib
+import os
 import signal
 import sys
 import textwrap
@@ -50,8 +51,13 @@ def die_with_parent() -> None:
 
 def _stopped_while_starting(signum: int, _frame: object) -> NoReturn:
     print(f'{signal.Signals(signum).name} while starting: nothing was started',
-          file=sys.stderr)
-    raise SystemExit(0)
+          file=sys.stderr, flush=True)
+    sys.stdout.flush()
+    # Not SystemExit: raised from a signal handler, it lands in whatever the main thread
+    # was running, which may swallow it (code that catches everything, C code that clears
+    # errors): once a controller printed this line and went on to start (CI, 2026-12-24).
+    # Nothing has been started or written yet, so nothing is lost by leaving at once.
+    os._exit(0)
 
 
 def start_node(module: str) -> None:

@@ -33,10 +33,15 @@ import argparse
 from collections.abc import Sequence
 import os
 import pathlib
+import signal
 
 from servobot_ga.lab import variations
 from servobot_ga.lab.experiment import Experiment
 from servobot_ga.lab.protocols import DOCS_PROTOCOLS, EXPERIMENTS, PROTOCOLS
+
+
+def _interrupt(_signum: int, _frame: object) -> None:
+    raise KeyboardInterrupt  # Experiment.run_all stops its coordinators, checkpoints kept
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -75,6 +80,11 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help='only regenerate the report from the recorded outputs')
     args = parser.parse_args(argv)
     os.environ.setdefault('PYTHONUNBUFFERED', '1')
+    # Both explicitly: a job that a script starts in the background (`experiment ... &`)
+    # inherits SIGINT ignored, and Python then never raises KeyboardInterrupt; SIGTERM
+    # (kill, timeout) stops the runs as Ctrl-C does.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _interrupt)
     experiment = Experiment(args)
     runs = experiment.plan() if args.report_only else experiment.run_all()
     missing = [r for r in runs if not r.finished()]
