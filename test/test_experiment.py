@@ -101,7 +101,7 @@ def _as_a_background_job():
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # what `experiment ... &` in a script gets
 
 
-@pytest.mark.parametrize('stop', ['ctrl_c', 'sigterm'])
+@pytest.mark.parametrize('stop', ['ctrl_c', 'timeout'])
 def test_an_interrupted_experiment_gives_its_own_advice_to_resume(tmp_path, stop):
     import os
     import signal
@@ -121,10 +121,15 @@ def test_an_interrupted_experiment_gives_its_own_advice_to_resume(tmp_path, stop
         time.sleep(0.02)
     if stop == 'ctrl_c':
         os.killpg(process.pid, signal.SIGINT)  # the terminal signals the whole group
-    else:
-        process.send_signal(signal.SIGTERM)  # kill, timeout: the experiment alone
+    else:  # as `timeout` does: SIGTERM to the command, then to its whole group
+        process.send_signal(signal.SIGTERM)
+        # A moment later, so that the two are not one pending signal: the second then
+        # comes while the experiment stops its coordinator.
+        time.sleep(0.2)
+        os.killpg(process.pid, signal.SIGTERM)
     out, _ = process.communicate(timeout=120)
     assert process.returncode == 130, out
+    assert 'Traceback' not in out, out  # the second signal came during the stop
     # The coordinator's own advice (resume:=true) is the experiment's here.
     assert 'resume:=true' not in out, out
     assert out.count('run the same command again to resume') == 2, out  # both of them

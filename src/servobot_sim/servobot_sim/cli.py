@@ -50,9 +50,11 @@ def die_with_parent() -> None:
 
 
 def _stopped_while_starting(signum: int, _frame: object) -> NoReturn:
-    print(f'{signal.Signals(signum).name} while starting: nothing was started',
-          file=sys.stderr, flush=True)
     sys.stdout.flush()
+    # One write, the newline in it: print's two would let another process's line (the
+    # experiment's, on the same terminal) in between.
+    sys.stderr.write(f'{signal.Signals(signum).name} while starting: nothing was started\n')
+    sys.stderr.flush()
     # Not SystemExit: raised from a signal handler, it lands in whatever the main thread
     # was running, which may swallow it (code that catches everything, C code that clears
     # errors): once a controller printed this line and went on to start (CI, 2026-12-24).

@@ -283,7 +283,9 @@ class Experiment:
                           f'{time.monotonic() - t0:.1f} s; {elapsed / 60:.1f} min so far, '
                           f'about {left / 60:.1f} min left', flush=True)
         except KeyboardInterrupt:
-            print(f'interrupted: {RESUME_HINT}', flush=True)
+            # One write, the newline in it (its coordinators write to the same terminal).
+            sys.stdout.write(f'interrupted: {RESUME_HINT}\n')
+            sys.stdout.flush()
             raise SystemExit(130)
         finally:
             for process, (run, t0) in running.items():

@@ -41,6 +41,11 @@ from servobot_ga.lab.protocols import DOCS_PROTOCOLS, EXPERIMENTS, PROTOCOLS
 
 
 def _interrupt(_signum: int, _frame: object) -> None:
+    # Once: a second signal (`timeout` signals the process and then its whole group, a
+    # user presses Ctrl-C twice) would break into the stop of the coordinators, which
+    # takes a second and keeps their checkpoints, with a traceback.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_IGN)
     raise KeyboardInterrupt  # Experiment.run_all stops its coordinators, checkpoints kept
 
 
