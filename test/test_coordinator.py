@@ -3,6 +3,7 @@
 import csv
 import pathlib
 import signal
+import statistics
 import subprocess
 import time
 
@@ -37,6 +38,7 @@ def reference(tmp_path_factory):
     finally:
         group.stop_all()
     return {'small': read_stats(small), 'longer': read_stats(longer), 'small_dir': small,
+            'longer_dir': longer,
             'small_log': (tmp_path / 'small.log').read_text()}
 
 
@@ -94,10 +96,20 @@ def test_sigkill_of_a_worker_mid_run_changes_nothing(procs, tmp_path, reference)
     assert coordinator.returncode == 0, log_text(coordinator)
     assert read_stats(stats.parent) == reference['longer']
     with open(stats) as handle:
-        slowest = max(float(row['wall_time_s']) for row in csv.DictReader(handle))
+        times = [float(row['wall_time_s']) for row in csv.DictReader(handle)]
+    slowest = max(times)
     # Far below the 30 s timeout, with room for a loaded CI machine: a tighter bound
     # would measure the machine, not whether the dead worker's chunks were re-sent.
     assert slowest < 10.0, f'a generation took {slowest:.1f} s: the dead worker held it up'
+    # After the kill the worker left does the work alone, as the reference's one worker
+    # does. The dead worker's unanswered requests made every later generation wait out
+    # the 50 ms answer wait (100 ms once it was left out): 65-80 ms against 15-43 ms. The
+    # same generations of the two runs, medians, 30 ms apart at most: a wait, not speed.
+    with open(reference['longer_dir'] / 'stats.csv') as handle:
+        alone = [float(row['wall_time_s']) for row in csv.DictReader(handle)]
+    after, one = statistics.median(times[-20:]), statistics.median(alone[-20:])
+    assert after < one + 0.030, (f'generations after the kill took {after * 1e3:.0f} ms '
+                                 f'(median), one worker alone {one * 1e3:.0f} ms')
 
 
 def test_a_lying_worker_is_caught_and_the_result_is_the_honest_one(procs, tmp_path, reference):

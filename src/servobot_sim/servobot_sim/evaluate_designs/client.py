@@ -279,6 +279,11 @@ class Dispatcher:
                         for w in ready))
             if gen.all_answered() and not gen.left_to_cut() and not gen.retry:
                 self._give_up_overdue_checks(gen)
+            if gen.complete(self._in_flight):
+                # Its last checks were just dropped or given up. Waiting now would wait
+                # out the timeout on an earlier generation's requests to a worker that
+                # died (or on nothing): 50-100 ms a generation for the rest of the run.
+                break
             self._wait()
             # Answers are found by polling: a done-callback would cost a wake-up per answer.
             for future in [e[0] for e in self._in_flight.values() if e[0].done()]:
