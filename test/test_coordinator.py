@@ -334,10 +334,15 @@ def test_an_unwritable_output_dir_is_one_line(procs):
 
 
 def test_no_worker_at_all_checkpoints_and_exits(procs, tmp_path):
+    # worker_group lab_b (default empty): the advice gives the command that starts a
+    # worker in it.
     process = procs.start('c', coordinator_command(
-        tmp_path / 'runs', 'alone', local_workers=0, no_worker_timeout_s=1.0, **SMALL))
+        tmp_path / 'runs', 'alone', local_workers=0, no_worker_timeout_s=1.0,
+        worker_group='lab_b', **SMALL))
     assert process.wait(timeout=30) == 3
-    assert 'no EvaluateDesigns worker' in log_text(process)
+    text = log_text(process)
+    assert "no EvaluateDesigns worker for 1 s in worker_group 'lab_b'" in text, text
+    assert 'ros2 run servobot_sim worker --ros-args -p worker_group:=lab_b,' in text, text
     assert (tmp_path / 'runs' / 'alone' / 'checkpoint.npz').exists()
 
 

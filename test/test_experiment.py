@@ -244,3 +244,17 @@ def test_family_protocol_tiny_end_to_end(tmp_path):
     assert mean == round(10 * sum(reached) / len(reached))
     for name in ('histogram.png', 'held_out.png'):
         assert (tmp_path / 'report' / 'family' / name).stat().st_size > 5000
+
+
+@pytest.mark.parametrize('option, value, error', [
+    ('--environments', 'central_montain', "error: environment 'central_montain': no file "),
+    ('--experiments', 'bse', "error: unknown experiment 'bse' (one of base, ")])
+def test_a_misspelt_name_is_a_one_line_error_naming_the_choices(tmp_path, option, value, error):
+    run = subprocess.run([executable('servobot_ga', 'experiment'), '--protocol', 'quick',
+                          option, value, '--out', str(tmp_path / 'runs'), '--params',
+                          str(PARAMS)], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert run.returncode == 2 and run.stderr.count('\n') == 1, run.stderr
+    assert run.stderr.startswith(error), run.stderr
+    if option == '--environments':
+        assert '(one of ' in run.stderr and 'central_mountain' in run.stderr, run.stderr
+    assert not (tmp_path / 'runs').exists() or not any((tmp_path / 'runs').rglob('*.npz'))

@@ -104,6 +104,10 @@ def test_plan_of_the_family_protocol(tmp_path):
     assert [r.label for r in cut if r.experiment == 'family'] == [r.label for r in family[:3]]
 
 
-def test_unknown_variation_is_one_line(tmp_path):
-    with pytest.raises(SystemExit, match='--variations: unknown variation'):
+def test_unknown_variation_is_one_line(tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:
         experiment.Experiment(args(tmp_path, 'sensitivity', variations='colour_blue'))
+    assert stop.value.code == 2  # bad input, as every command's
+    error = capsys.readouterr().err
+    assert error.startswith('error: --variations: unknown variation') and \
+        error.count('\n') == 1, error

@@ -21,6 +21,7 @@ import time
 from typing import Any, TYPE_CHECKING
 
 import yaml
+from servobot_sim.cli import cli_error
 from servobot_sim.model.paths import resolve
 
 from servobot_ga.lab import variations
@@ -88,12 +89,11 @@ class Experiment:
             else self.protocol.experiments
         for name in self.experiments:
             if name not in EXPERIMENTS:
-                raise SystemExit(f'error: unknown experiment {name!r} '
-                                 f'(one of {", ".join(EXPERIMENTS)})')
+                cli_error(f'unknown experiment {name!r} (one of {", ".join(EXPERIMENTS)})')
         try:
             self.variations = variations.select(getattr(args, 'variations', None))
         except ValueError as error:
-            raise SystemExit(f'error: --variations: {error}') from None
+            cli_error(f'--variations: {error}')
         self.timings_path = self.root / 'timings.json'
         self.elapsed_path = self.root / 'elapsed.json'
         self.group = args.worker_group or f'experiment_{os.getpid()}'
@@ -102,7 +102,8 @@ class Experiment:
                          variation: variations.Variation | None = None) -> str:
         source = self.params_dir / 'environments' / f'{name}.yaml'
         if not source.exists():
-            raise SystemExit(f'error: environment {name!r}: no file {source}')
+            known = sorted(f.stem for f in source.parent.glob('*.yaml'))
+            cli_error(f'environment {name!r}: no file {source} (one of {", ".join(known)})')
         if variation is not None and variation.changes_environment:
             data = variations.environment_data(variation, yaml.safe_load(source.read_text()))
             return self._derived(pathlib.Path('environments') / variation.name / f'{name}.yaml',

@@ -257,11 +257,13 @@ class Dispatcher:
             if ready or self._in_flight:
                 idle_since = time.monotonic()
             elif time.monotonic() - idle_since > self.no_worker_timeout_s:
+                group = (f' --ros-args -p worker_group:={self.worker_group}'
+                         if self.worker_group else '')
                 raise NoWorkersError(
                     f'no EvaluateDesigns worker for {self.no_worker_timeout_s:.0f} s in '
                     f'worker_group {self.worker_group!r}; start workers '
-                    '(ros2 run servobot_sim worker, or install/servobot_sim/lib/servobot_sim/'
-                    'worker) with the same worker_group and ROS_DOMAIN_ID, or set '
+                    f'(ros2 run servobot_sim worker{group}, or install/servobot_sim/lib/'
+                    f'servobot_sim/worker{group}) on the same ROS_DOMAIN_ID, or set '
                     'local_workers > 0')
             # Round robin, one request per worker and pass, so that the first (largest)
             # chunks of a generation go to different workers.
