@@ -91,6 +91,13 @@ class Player(Node):
                 raise ValueError(f'node player: bag {reader.path}: {report}; set '
                                  'skip_damaged:=true to play the rest')
             self.get_logger().warning(f'bag {reader.path}: skipping {report}')
+        # A topic asked for that no bag holds (a typo) would play nothing, or, alone and
+        # looping, spin without end.
+        recorded = {c.topic for reader in self.readers for c in reader.connections}
+        missing = sorted((self.topics or set()) - recorded)
+        if missing:
+            raise ValueError(f"node player: parameter 'topics': {', '.join(missing)} in none of "
+                             f"the bags (they hold {', '.join(sorted(recorded)) or 'nothing'})")
         self.publishers_by_topic = {}
         for reader in self.readers:
             for connection in reader.connections:
@@ -105,13 +112,6 @@ class Player(Node):
                 self.publishers_by_topic[connection.topic] = self.create_publisher(
                     msg_class, self.remap.get(connection.topic, connection.topic),
                     _qos_of(connection))
-        # A topic asked for that no bag holds (a typo) would play nothing, or, alone and
-        # looping, spin without end.
-        recorded = {c.topic for reader in self.readers for c in reader.connections}
-        missing = sorted((self.topics or set()) - recorded)
-        if missing:
-            raise ValueError(f"node player: parameter 'topics': {', '.join(missing)} in none of "
-                             f"the bags (they hold {', '.join(sorted(recorded)) or 'nothing'})")
         self.published = 0
 
     def play(self, stopped: Callable[[], bool] = lambda: False) -> None:
