@@ -112,6 +112,27 @@ def test_sigkill_of_a_worker_mid_run_changes_nothing(procs, tmp_path, reference)
                                  f'(median), one worker alone {one * 1e3:.0f} ms')
 
 
+def test_a_worker_stopped_mid_run_leaves_the_run_and_changes_nothing(procs, tmp_path, reference):
+    # A hand-started worker stopped by SIGTERM (Ctrl-C alike) takes its service out of
+    # the graph. The coordinator saw it leave only once its own client to the worker was
+    # gone too, which never happened: the name stays in the graph while any client of it
+    # does. No answer to this worker can be missing from the results (its requests go
+    # elsewhere), so what tells is that the coordinator says the worker left.
+    workers = [procs.start(f'w{i}', worker_command(f'stop_test_worker_{i}')) for i in range(2)]
+    coordinator = procs.start('coordinator', coordinator_command(
+        tmp_path / 'runs', 'stopped', local_workers=0, min_workers=2, **LONGER))
+    stats = tmp_path / 'runs' / 'stopped' / 'stats.csv'
+    wait_for(lambda: stats.exists() and len(stats.read_text().splitlines()) > 5, 60,
+             'five generations')
+    workers[0].send_signal(signal.SIGTERM)
+    assert workers[0].wait(timeout=10) == 0, log_text(workers[0])
+    coordinator.wait(timeout=120)
+    text = log_text(coordinator)
+    assert coordinator.returncode == 0, text
+    assert 'worker left: /stop_test_worker_0/evaluate_designs' in text
+    assert read_stats(stats.parent) == reference['longer']
+
+
 def test_a_lying_worker_is_caught_and_the_result_is_the_honest_one(procs, tmp_path, reference):
     procs.start('liar', [python(), str(ROOT / 'test' / 'helpers' / 'lying_worker.py'),
                          '--ros-args', '-r', '__node:=liar'])

@@ -204,9 +204,11 @@ class Dispatcher:
         for name in self.dead_services() - self.banned:
             self.banned.add(name)
             self.node.get_logger().warning(f'worker process died: {name}')
+        # A service's name stays in the graph while any client of it does, this node's
+        # own among them: a worker that stopped cleanly is gone when no server is left.
         names = {name for name, types in self.node.get_service_names_and_types()
                  if SERVICE_TYPE in types and service_namespace(name) in self.namespaces
-                 and name not in self.banned}
+                 and name not in self.banned and self.node.count_services(name)}
         for name in names - self.workers.keys():
             self.workers[name] = _Worker(name, self.node.create_client(EvaluateDesigns, name))
             self.node.get_logger().info(f'worker joined: {name}')
