@@ -39,6 +39,7 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from servobot_sim.bench_sim import random_designs, tiny_scenario_and_designs
+from servobot_sim.cli import parse_arguments
 from servobot_sim.evaluate_designs.client import Dispatcher
 from servobot_sim.evaluate_designs.local_workers import LocalWorkers
 from servobot_sim.model.evaluation import load_scenario
@@ -71,7 +72,7 @@ def arguments(description: str, argv: list[str] | None,
                         help='the Dispatcher\'s smallest request, in designs')
     parser.add_argument('--slowdown', type=float, default=2.0,
                         help='bench_unequal: how many times slower the slow worker is')
-    args, _ = parser.parse_known_args(rclpy.utilities.remove_ros_args(argv or sys.argv)[1:])
+    args = parse_arguments(parser, (argv or sys.argv)[1:])
     args.scenario = load_scenario(args.environment, 'params/gaits.yaml',
                                   'params/sensor_base.yaml')
     args.settings = GASettings(population_size=args.population, generations=args.generations)

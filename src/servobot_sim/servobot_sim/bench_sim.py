@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from servobot_sim.cli import parse_arguments
 from servobot_sim.model.arena import Arena, load_arena
 from servobot_sim.model.design import DesignBatch
 from servobot_sim.model.evaluation import evaluate_designs, Scenario
@@ -89,7 +90,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--seed', type=int, default=1, help='seed of the designs and trials')
     parser.add_argument('--collision-response', default='slide',
                         help='slide, turn_in_place or reject')
-    args, _ = parser.parse_known_args(argv)  # tolerate --ros-args from ros2 run
+    args = parse_arguments(parser, argv)
     scenario = Scenario(load_arena(resolve(args.environment)),
                         load_gait_table(resolve(args.gaits)),
                         load_sensor_base(resolve(args.sensor_base)),

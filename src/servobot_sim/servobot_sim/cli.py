@@ -2,13 +2,16 @@
 What the project's commands and child processes share.
 
 cli_error: the one way a command stops on bad input (one line, no traceback).
+parse_arguments: a command's argparse options, a misspelt one named as such.
 die_with_parent: a child process that cannot outlive the process that started it.
 parameters_help: the --help of a node, whose settings are ROS parameters.
 start_node, node_command: a node's command, whose start a signal ends quietly.
 """
 
+import argparse
 from collections.abc import Callable, Iterable, Sequence
 import ctypes
+import difflib
 import functools
 import importlib
 import os
@@ -24,6 +27,47 @@ def cli_error(message: object, code: int = 2) -> NoReturn:
     """Print `error: MESSAGE` on stderr and exit with `code` (2: bad input)."""
     print(f'error: {message}', file=sys.stderr)
     sys.exit(code)
+
+
+def without_ros_arguments(argv: Sequence[str]) -> list[str]:
+    """Return argv without ROS arguments (`--ros-args ...`, up to a `--` or the end)."""
+    kept, inside = [], False
+    for arg in argv:
+        if arg == '--ros-args':
+            inside = True
+        elif inside and arg == '--':
+            inside = False
+        elif not inside:
+            kept.append(arg)
+    return kept
+
+
+def parse_arguments(parser: argparse.ArgumentParser,
+                    argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """
+    Return parser.parse_args(argv), ROS arguments left out; an unknown option is named first.
+
+    argparse reports missing required options before unknown ones, so that
+    `assess --desgn x` said only that --design was required; and the commands
+    that took parse_known_args to let `--ros-args` through ran on with a
+    misspelt option ignored. Here an unknown argument stops the command
+    (argparse's usage and error line, exit 2), naming the nearest option.
+    """
+    argv = without_ros_arguments(sys.argv[1:] if argv is None else argv)
+    required = [action for action in parser._actions if action.required]
+    for action in required:  # so that the parse below finds the unknown arguments
+        action.required = False
+    try:
+        _, unknown = parser.parse_known_args(argv)
+    finally:
+        for action in required:
+            action.required = True
+    if unknown:
+        options = [option for action in parser._actions for option in action.option_strings]
+        nearest = difflib.get_close_matches(unknown[0].split('=', 1)[0], options, n=1)
+        parser.error(f'unrecognized argument {unknown[0]!r}'
+                     + (f'; did you mean {nearest[0]}?' if nearest else ''))
+    return parser.parse_args(argv)
 
 
 def parameters_help(program: str, intro: Sequence[str],

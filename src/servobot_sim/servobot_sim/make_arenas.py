@@ -23,6 +23,7 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from servobot_sim.cli import parse_arguments
 from servobot_sim.model.arena import Arena, load_arena
 from servobot_sim.model.arena_family import draw_family, FamilyError, FamilySpec, layout_problem
 from servobot_sim.model.config import ConfigError
@@ -144,7 +145,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--max-attempts', type=bounded(int, 1), default=10000,
                         help='candidates per layout before giving up, >= 1 (default 10000)')
     parser.add_argument('--force', action='store_true', help='overwrite existing files')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     try:
         template = load_arena(resolve(args.template))
         robot = load_sensor_base(resolve(args.sensor_base))

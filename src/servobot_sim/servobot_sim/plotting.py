@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first
 from matplotlib.patches import Circle, Polygon, Rectangle, Wedge  # noqa: E402
 import numpy as np  # noqa: E402
 
-from servobot_sim.cli import cli_error  # noqa: E402
+from servobot_sim.cli import cli_error, parse_arguments  # noqa: E402
 from servobot_sim.model.arena import load_arena  # noqa: E402
 from servobot_sim.model.config import ConfigError  # noqa: E402
 from servobot_sim.model.paths import output_dir, resolve  # noqa: E402
@@ -152,7 +152,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help='folder of environment YAML files')
     parser.add_argument('--out', default='docs/environments', help='folder for the PNGs')
     parser.add_argument('--sheet', help='draw them all in this one PNG instead (a family)')
-    args, _ = parser.parse_known_args(argv)
+    args = parse_arguments(parser, argv)
     try:
         paths = sorted(resolve(args.environments).glob('*.yaml'))
         if args.sheet:

@@ -25,6 +25,7 @@ from typing import Any, TYPE_CHECKING
 import rclpy
 from rclpy.qos import qos_profile_sensor_data
 from servobot_msgs.msg import SensorState
+from servobot_sim.cli import parse_arguments
 
 from servobot_bridge.bags.bag_files import open_bag, project_typestore, read_messages
 
@@ -80,7 +81,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument('--seconds', type=float, default=3.0, help='seconds at each rate')
     parser.add_argument('--rates', default='1000,2000,3000,4000,5000,6000,8000,10000',
                         help='SensorState rates tried, in Hz, comma-separated')
-    args, _ = parser.parse_known_args(rclpy.utilities.remove_ros_args(argv or sys.argv)[1:])
+    args = parse_arguments(parser, (argv or sys.argv)[1:])
     rclpy.init(args=argv)
     node = rclpy.create_node('bench_recorder_publisher')
     publisher = node.create_publisher(SensorState, 'sensor_state', qos_profile_sensor_data)

@@ -12,7 +12,7 @@ import argparse
 from collections.abc import Sequence
 import sys
 
-from servobot_sim.cli import cli_error
+from servobot_sim.cli import cli_error, parse_arguments
 
 from servobot_bridge.bags.bag_files import BagError, BagExistsError, open_bag, recover_bag
 
@@ -24,7 +24,7 @@ def recover_main(argv: Sequence[str] | None = None) -> None:
         'exit code is then 1.', formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('bag', help='bag folder (or .mcap file) to recover')
     parser.add_argument('output', nargs='?', help='bag to write; default: BAG_recovered')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     output = args.output or args.bag.rstrip('/') + '_recovered'
     try:
         count, damaged = recover_bag(args.bag, output)

@@ -25,6 +25,7 @@ import time
 import tty
 
 import numpy as np
+from servobot_sim.cli import parse_arguments
 
 from servobot_bridge.robot.emulator import bs2_model as bs2
 
@@ -147,7 +148,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                              'bytes is sent again, not timed (s)')
     parser.add_argument('--domain-id', type=int, default=100 + os.getpid() % 100,
                         help='ROS_DOMAIN_ID of the bridge and controller started here')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     if args.frames < 1:
         parser.error('--frames must be at least 1')
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain_id),

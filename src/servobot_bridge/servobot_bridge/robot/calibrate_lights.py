@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import pathlib
 from typing import Any, TYPE_CHECKING
 
-from servobot_sim.cli import cli_error
+from servobot_sim.cli import cli_error, parse_arguments
 from servobot_sim.model.config import ConfigError
 import yaml
 
@@ -96,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help='fewest readings at each distance (default %(default)s)')
     parser.add_argument('--dark-reading', type=float,
                         help='the dark reading when the readings have no dark rows')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     from servobot_bridge.bags.bag_files import BagError
     source_name = args.readings or args.bag
     try:

@@ -22,7 +22,7 @@ import pathlib
 from typing import Any, TYPE_CHECKING
 
 import numpy as np
-from servobot_sim.cli import cli_error
+from servobot_sim.cli import cli_error, parse_arguments
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.gaits import GAIT_FIELDS, load_gait_table, NUM_GAITS
 from servobot_sim.model.paths import resolve
@@ -120,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help='standard deviation of your heading measurement (default 0)')
     parser.add_argument('--seed', type=int, default=0,
                         help='seed of the simulations inside the fit and the figure')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     from servobot_bridge.bags.bag_files import BagError
     out = pathlib.Path(args.out)
     try:

@@ -22,7 +22,7 @@ import matplotlib
 matplotlib.use('Agg')
 from matplotlib.patches import Rectangle, Wedge  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
-from servobot_sim.cli import cli_error  # noqa: E402
+from servobot_sim.cli import cli_error, parse_arguments  # noqa: E402
 from servobot_sim.model.config import ConfigError  # noqa: E402
 from servobot_sim.model.design import load_design  # noqa: E402
 from servobot_sim.model.paths import output_dir, resolve  # noqa: E402
@@ -176,7 +176,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--calibration', default='params/light_calibration.yaml',
                         help='light calibration YAML, for the RCTIME cutoff of each light '
                              'sensor at its range')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     try:
         designs = load_design(resolve(args.design))
         base = load_sensor_base(resolve(args.sensor_base))

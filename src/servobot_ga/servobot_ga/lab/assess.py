@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from servobot_sim.cli import cli_error
+from servobot_sim.cli import cli_error, parse_arguments
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.design import load_design
 from servobot_sim.model.evaluation import load_scenario
@@ -41,7 +41,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--seed', type=int, default=7, help='seed of the starts')
     parser.add_argument('--collision-response', default='slide',
                         help='slide, turn_in_place or reject; see the README')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     if args.starts < 1:
         parser.error(f'argument --starts: {args.starts}: must be at least 1')
     try:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 from servobot_bridge.bags.bag_files import BagError, open_bag, project_typestore, read_messages
-from servobot_sim.cli import cli_error
+from servobot_sim.cli import cli_error, parse_arguments
 
 
 def bag_series(bag_path: str | pathlib.Path) -> dict[str, Any]:
@@ -63,7 +63,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         'start; none: no cones')
     parser.add_argument('--sensor-base', default='params/sensor_base.yaml',
                         help='sensor base geometry YAML (for the cones)')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     from servobot_sim.model.config import ConfigError
     try:
         series = bag_series(args.bag)

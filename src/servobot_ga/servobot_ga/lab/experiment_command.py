@@ -35,6 +35,8 @@ import os
 import pathlib
 import signal
 
+from servobot_sim.cli import parse_arguments
+
 from servobot_ga.lab import variations
 from servobot_ga.lab.experiment import Experiment
 from servobot_ga.lab.protocols import DOCS_PROTOCOLS, EXPERIMENTS, PROTOCOLS
@@ -83,7 +85,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         '(default: experiment_<pid>, private to this command)')
     parser.add_argument('--report-only', action='store_true',
                         help='only regenerate the report from the recorded outputs')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     os.environ.setdefault('PYTHONUNBUFFERED', '1')
     # Both explicitly: a job that a script starts in the background (`experiment ... &`)
     # inherits SIGINT ignored, and Python then never raises KeyboardInterrupt; SIGTERM

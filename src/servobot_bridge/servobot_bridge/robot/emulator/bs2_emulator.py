@@ -38,7 +38,7 @@ import tty
 from typing import Any, TYPE_CHECKING
 
 import numpy as np
-from servobot_sim.cli import cli_error
+from servobot_sim.cli import cli_error, parse_arguments
 from servobot_sim.model import kernel
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.design import load_design
@@ -449,7 +449,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                         'start\'s frame to this CSV, as gait_trial\'s poses_csv and '
                         'fit_gaits --trials read it (a trial: a run of walking cycles of one '
                         'gait)')
-    args = parser.parse_args(argv)
+    args = parse_arguments(parser, argv)
     if not 0 < args.time_scale <= 1:
         parser.error(f'--time-scale {args.time_scale}: must be in (0, 1]')
     if not pathlib.Path(args.link).parent.is_dir():

@@ -1,0 +1,49 @@
+"""The commands' argparse options: a misspelt option is named, ROS arguments are left out."""
+
+import argparse
+
+import pytest
+
+from servobot_sim.cli import parse_arguments, without_ros_arguments
+
+
+def parser():
+    parser = argparse.ArgumentParser(prog='assess')
+    parser.add_argument('--design', required=True)
+    parser.add_argument('--environment', required=True)
+    parser.add_argument('--seed', type=int, default=1)
+    return parser
+
+
+def test_a_misspelt_option_is_named_before_the_required_ones(capsys):
+    with pytest.raises(SystemExit) as stop:
+        parse_arguments(parser(), ['--desgn', 'x.yaml'])
+    assert stop.value.code == 2
+    error = capsys.readouterr().err.splitlines()[-1]
+    # argparse alone: "the following arguments are required: --design, --environment".
+    assert error == "assess: error: unrecognized argument '--desgn'; did you mean --design?"
+
+
+def test_a_misspelt_option_among_good_ones_stops_the_command(capsys):
+    # parse_known_args, which the benchmarks took to let --ros-args through, ran on.
+    with pytest.raises(SystemExit):
+        parse_arguments(parser(), ['--design', 'd', '--environment', 'e', '--sed=3'])
+    assert capsys.readouterr().err.splitlines()[-1].endswith(
+        "unrecognized argument '--sed=3'; did you mean --seed?")
+
+
+def test_good_options_parse_and_required_ones_stay_required(capsys):
+    options = parser()
+    args = parse_arguments(options, ['--design', 'd', '--environment', 'e', '--seed', '-5'])
+    assert (args.design, args.environment, args.seed) == ('d', 'e', -5)
+    with pytest.raises(SystemExit):  # the same parser: its options are required again
+        parse_arguments(options, ['--design', 'd'])
+    assert 'required: --environment' in capsys.readouterr().err
+
+
+def test_ros_arguments_are_left_out():
+    argv = ['--design', 'd', '--ros-args', '-p', 'x:=1', '-r', '__node:=n', '--',
+            '--environment', 'e']
+    assert without_ros_arguments(argv) == ['--design', 'd', '--environment', 'e']
+    args = parse_arguments(parser(), argv)
+    assert (args.design, args.environment) == ('d', 'e')
