@@ -39,7 +39,7 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from servobot_sim.bench_sim import random_designs, tiny_scenario_and_designs
-from servobot_sim.cli import parse_arguments
+from servobot_sim.cli import integer, parse_arguments
 from servobot_sim.evaluate_designs.client import Dispatcher
 from servobot_sim.evaluate_designs.local_workers import LocalWorkers
 from servobot_sim.model.evaluation import load_scenario
@@ -56,19 +56,19 @@ def arguments(description: str, argv: list[str] | None,
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('--environment', default='params/environments/central_mountain.yaml',
                         help='environment YAML of the GA run')
-    parser.add_argument('--generations', type=int, default=512, help='generations of a run')
-    parser.add_argument('--population', type=int, default=256, help='designs a generation')
-    parser.add_argument('--workers', type=int, default=workers,
+    parser.add_argument('--generations', type=integer(1), default=512, help='generations of a run')
+    parser.add_argument('--population', type=integer(2), default=256, help='designs a generation')
+    parser.add_argument('--workers', type=integer(1), default=workers,
                         help='local worker processes started for the benchmark')
-    parser.add_argument('--seed', type=int, default=1, help='the GA run\'s seed')
-    parser.add_argument('--repeats', type=int, default=3,
+    parser.add_argument('--seed', type=integer(0), default=1, help='the GA run\'s seed')
+    parser.add_argument('--repeats', type=integer(1), default=3,
                         help='pairs of runs (over the workers, and the same run in this '
                              'process); the figure is the median pair\'s')
-    parser.add_argument('--segment', type=int, default=32,
+    parser.add_argument('--segment', type=integer(1), default=32,
                         help='generations each run of a pair advances in its turn')
-    parser.add_argument('--batches-per-worker', type=int, default=1,
+    parser.add_argument('--batches-per-worker', type=integer(1), default=1,
                         help='the Dispatcher\'s requests per worker and generation')
-    parser.add_argument('--min-chunk-designs', type=int, default=8,
+    parser.add_argument('--min-chunk-designs', type=integer(1), default=8,
                         help='the Dispatcher\'s smallest request, in designs')
     parser.add_argument('--slowdown', type=float, default=2.0,
                         help='bench_unequal: how many times slower the slow worker is')

@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from servobot_sim.cli import parse_arguments
+from servobot_sim.cli import integer, parse_arguments
 from servobot_sim.model.arena import Arena, load_arena
 from servobot_sim.model.design import DesignBatch
 from servobot_sim.model.evaluation import evaluate_designs, Scenario
@@ -82,12 +82,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--gaits', default='params/gaits.yaml', help='gait table YAML')
     parser.add_argument('--sensor-base', default='params/sensor_base.yaml',
                         help='sensor base YAML')
-    parser.add_argument('--designs', type=int, default=256, help='random designs a batch')
-    parser.add_argument('--trials', type=int, default=3, help='trials per design')
-    parser.add_argument('--max-steps', type=int, default=300, help='step limit of a trial')
-    parser.add_argument('--repeats', type=int, default=5,
+    parser.add_argument('--designs', type=integer(1), default=256, help='random designs a batch')
+    parser.add_argument('--trials', type=integer(1), default=3, help='trials per design')
+    parser.add_argument('--max-steps', type=integer(1), default=300, help='step limit of a trial')
+    parser.add_argument('--repeats', type=integer(1), default=5,
                         help='batches scored; the best rate is the figure')
-    parser.add_argument('--seed', type=int, default=1, help='seed of the designs and trials')
+    parser.add_argument('--seed', type=integer(0), default=1,
+                        help='seed of the designs and trials')
     parser.add_argument('--collision-response', default='slide',
                         help='slide, turn_in_place or reject')
     args = parse_arguments(parser, argv)

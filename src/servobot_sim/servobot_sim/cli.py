@@ -3,6 +3,7 @@ What the project's commands and child processes share.
 
 cli_error: the one way a command stops on bad input (one line, no traceback).
 parse_arguments: a command's argparse options, a misspelt one named as such.
+integer: an argparse type, an integer within bounds.
 die_with_parent: a child process that cannot outlive the process that started it.
 parameters_help: the --help of a node, whose settings are ROS parameters.
 start_node, node_command: a node's command, whose start a signal ends quietly.
@@ -68,6 +69,26 @@ def parse_arguments(parser: argparse.ArgumentParser,
         parser.error(f'unrecognized argument {unknown[0]!r}'
                      + (f'; did you mean {nearest[0]}?' if nearest else ''))
     return parser.parse_args(argv)
+
+
+def integer(lo: int, hi: int | None = None) -> Callable[[str], int]:
+    """
+    Return an argparse type: an integer from lo to hi (None: no upper bound).
+
+    argparse then names the option with the value and its bounds
+    (`argument --runs: 0: must be at least 1`), where a bare int let 0 or a
+    negative seed through to a traceback or to a protocol's default.
+    """
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r}: must be an integer') from None
+        if value < lo or (hi is not None and value > hi):
+            bounds = f'at least {lo}' if hi is None else f'from {lo} to {hi}'
+            raise argparse.ArgumentTypeError(f'{value}: must be {bounds}')
+        return value
+    return parse
 
 
 def parameters_help(program: str, intro: Sequence[str],

@@ -4,7 +4,7 @@ import argparse
 
 import pytest
 
-from servobot_sim.cli import parse_arguments, without_ros_arguments
+from servobot_sim.cli import integer, parse_arguments, without_ros_arguments
 
 
 def parser():
@@ -47,3 +47,27 @@ def test_ros_arguments_are_left_out():
     assert without_ros_arguments(argv) == ['--design', 'd', '--environment', 'e']
     args = parse_arguments(parser(), argv)
     assert (args.design, args.environment) == ('d', 'e')
+
+
+@pytest.mark.parametrize('given, error', [
+    ('0', 'argument --runs: 0: must be at least 1'),
+    ('-3', 'argument --runs: -3: must be at least 1'),
+    ('abc', "argument --runs: 'abc': must be an integer"),
+])
+def test_an_integer_option_out_of_its_bounds_is_named(capsys, given, error):
+    # A bare int let experiment --runs 0 run the protocol's default, and -3 reach a
+    # traceback; assess --seed -1 went on to numpy's ValueError.
+    options = argparse.ArgumentParser(prog='experiment')
+    options.add_argument('--runs', type=integer(1))
+    with pytest.raises(SystemExit) as stop:
+        parse_arguments(options, ['--runs', given])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1] == f'experiment: error: {error}'
+
+
+def test_an_integer_within_its_bounds_parses():
+    options = argparse.ArgumentParser()
+    options.add_argument('--domain-id', type=integer(0, 232))
+    assert parse_arguments(options, ['--domain-id', '232']).domain_id == 232
+    with pytest.raises(SystemExit):
+        parse_arguments(options, ['--domain-id', '233'])

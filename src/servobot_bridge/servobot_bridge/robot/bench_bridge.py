@@ -25,7 +25,7 @@ import time
 import tty
 
 import numpy as np
-from servobot_sim.cli import parse_arguments
+from servobot_sim.cli import integer, parse_arguments
 
 from servobot_bridge.robot.emulator import bs2_model as bs2
 
@@ -140,17 +140,15 @@ def start_node(module: str, port: str | None, env: Mapping[str, str]) -> subproc
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument('--frames', type=int, default=1000, help='frames timed (>= 1)')
+    parser.add_argument('--frames', type=integer(1), default=1000, help='frames timed (>= 1)')
     parser.add_argument('--gap-s', type=float, default=0.02,
                         help='pause after each answer before the next frame (s)')
     parser.add_argument('--max-pause-s', type=float, default=0.01,
                         help='a frame this process sent with a longer pause between two '
                              'bytes is sent again, not timed (s)')
-    parser.add_argument('--domain-id', type=int, default=100 + os.getpid() % 100,
+    parser.add_argument('--domain-id', type=integer(0, 232), default=100 + os.getpid() % 100,
                         help='ROS_DOMAIN_ID of the bridge and controller started here')
     args = parse_arguments(parser, argv)
-    if args.frames < 1:
-        parser.error('--frames must be at least 1')
     env = dict(os.environ, ROS_DOMAIN_ID=str(args.domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     robot = PtyRobot()

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import pathlib
 from typing import Any, TYPE_CHECKING
 
-from servobot_sim.cli import cli_error, parse_arguments
+from servobot_sim.cli import cli_error, integer, parse_arguments
 from servobot_sim.model.config import ConfigError
 import yaml
 
@@ -92,7 +92,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--topic', default=RAW_LIGHT_TOPIC,
                         help='with --bag: the LightReadings topic (default %(default)s)')
     parser.add_argument('--out', required=True, help='calibration YAML to write')
-    parser.add_argument('--min-readings', type=int, default=DEFAULT_MIN_READINGS,
+    parser.add_argument('--min-readings', type=integer(1), default=DEFAULT_MIN_READINGS,
                         help='fewest readings at each distance (default %(default)s)')
     parser.add_argument('--dark-reading', type=float,
                         help='the dark reading when the readings have no dark rows')

@@ -22,7 +22,7 @@ import pathlib
 from typing import Any, TYPE_CHECKING
 
 import numpy as np
-from servobot_sim.cli import cli_error, parse_arguments
+from servobot_sim.cli import cli_error, integer, parse_arguments
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.gaits import GAIT_FIELDS, load_gait_table, NUM_GAITS
 from servobot_sim.model.paths import resolve
@@ -108,7 +108,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     source.add_argument('--bag', help='a bag recorded by gait_trial')
     parser.add_argument('--out', required=True, help='gait table YAML to write')
     parser.add_argument('--figure', help='report figure (default: <out> with .png)')
-    parser.add_argument('--min-trials', type=int, default=DEFAULT_MIN_TRIALS,
+    parser.add_argument('--min-trials', type=integer(1), default=DEFAULT_MIN_TRIALS,
                         help='fewest trials a measured gait needs (>= 2; default %(default)s)')
     parser.add_argument('--unmeasured-from', metavar='GAITS_YAML',
                         help='keep the rows of gaits without any trial from this table '
@@ -118,7 +118,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                              'removed from the noise estimate (default 0)')
     parser.add_argument('--heading-error-deg', type=float, default=0.0,
                         help='standard deviation of your heading measurement (default 0)')
-    parser.add_argument('--seed', type=int, default=0,
+    parser.add_argument('--seed', type=integer(0), default=0,
                         help='seed of the simulations inside the fit and the figure')
     args = parse_arguments(parser, argv)
     from servobot_bridge.bags.bag_files import BagError

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from servobot_sim.cli import cli_error, parse_arguments
+from servobot_sim.cli import cli_error, integer, parse_arguments
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.design import load_design
 from servobot_sim.model.evaluation import load_scenario
@@ -36,14 +36,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--gaits', default='params/gaits.yaml', help='gait table YAML')
     parser.add_argument('--sensor-base', default='params/sensor_base.yaml',
                         help='sensor base geometry YAML')
-    parser.add_argument('--starts', type=int, default=100,
+    parser.add_argument('--starts', type=integer(1), default=100,
                         help='fresh random starts (and obstacle jitters) to try')
-    parser.add_argument('--seed', type=int, default=7, help='seed of the starts')
+    parser.add_argument('--seed', type=integer(0), default=7, help='seed of the starts')
     parser.add_argument('--collision-response', default='slide',
                         help='slide, turn_in_place or reject; see the README')
     args = parse_arguments(parser, argv)
-    if args.starts < 1:
-        parser.error(f'argument --starts: {args.starts}: must be at least 1')
     try:
         designs = load_design(resolve(args.design))
         scenario = load_scenario(args.environment, args.gaits, args.sensor_base,

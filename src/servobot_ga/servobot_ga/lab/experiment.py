@@ -255,6 +255,9 @@ class Experiment:
               f'{self.protocol.population_size} x {self.protocol.generations})', flush=True)
         started = time.monotonic()
         pool = self.start_pool() if todo else None
+        if todo and self.pool_parameters() and pool is None:
+            print(f'the runs wait for workers of group {self.group} started elsewhere: '
+                  f'worker --ros-args -p worker_group:={self.group}', flush=True)
         queue = list(todo)
         running: dict[subprocess.Popen, tuple[Run, float]] = {}  # Popen -> (run, started at)
         done = 0

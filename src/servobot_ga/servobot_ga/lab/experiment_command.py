@@ -35,7 +35,7 @@ import os
 import pathlib
 import signal
 
-from servobot_sim.cli import parse_arguments
+from servobot_sim.cli import integer, parse_arguments
 
 from servobot_ga.lab import variations
 from servobot_ga.lab.experiment import Experiment
@@ -70,14 +70,14 @@ def main(argv: Sequence[str] | None = None) -> None:
                         '(default: the protocol\'s)')
     parser.add_argument('--variations', help='sensitivity: comma-separated subset of '
                         f'{", ".join(variations.BY_NAME)} (the defaults always run)')
-    parser.add_argument('--runs', type=int, help='base runs per environment (protocol '
+    parser.add_argument('--runs', type=integer(1), help='base runs per environment (protocol '
                         'default); the other arms get at most as many')
-    parser.add_argument('--family-layouts', type=int, default=None,
+    parser.add_argument('--family-layouts', type=integer(1), default=None,
                         help='family: evolve on only the first N layouts (default: all)')
-    parser.add_argument('--parallel', type=int, default=1,
+    parser.add_argument('--parallel', type=integer(1), default=1,
                         help='coordinators running at once over one shared pool of workers '
                         '(default 1: one run at a time, each with its own local workers)')
-    parser.add_argument('--pool-workers', type=int, default=os.cpu_count() or 1,
+    parser.add_argument('--pool-workers', type=integer(0), default=os.cpu_count() or 1,
                         help='workers the experiment starts for the shared pool (with '
                         '--parallel > 1 or --worker-group; default: one per core)')
     parser.add_argument('--worker-group', default='',
@@ -86,6 +86,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--report-only', action='store_true',
                         help='only regenerate the report from the recorded outputs')
     args = parse_arguments(parser, argv)
+    if args.parallel > 1 and not args.pool_workers and not args.worker_group:
+        parser.error('--pool-workers 0 with --parallel: the pool is private to this command '
+                     '(no --worker-group), so no worker could join it; give --worker-group '
+                     'NAME and start workers with -p worker_group:=NAME')
     os.environ.setdefault('PYTHONUNBUFFERED', '1')
     # Both explicitly: a job that a script starts in the background (`experiment ... &`)
     # inherits SIGINT ignored, and Python then never raises KeyboardInterrupt; SIGTERM

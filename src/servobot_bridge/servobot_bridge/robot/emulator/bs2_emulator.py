@@ -38,7 +38,7 @@ import tty
 from typing import Any, TYPE_CHECKING
 
 import numpy as np
-from servobot_sim.cli import cli_error, parse_arguments
+from servobot_sim.cli import cli_error, integer, parse_arguments
 from servobot_sim.model import kernel
 from servobot_sim.model.config import ConfigError
 from servobot_sim.model.design import load_design
@@ -417,7 +417,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                              'distance (params/light_calibration.yaml format)')
     parser.add_argument('--sensor-base', default='params/sensor_base.yaml',
                         help="the robot's sensor mounts (params/sensor_base.yaml format)")
-    parser.add_argument('--seed', type=int, default=0, help='start pose and gait noise')
+    parser.add_argument('--seed', type=integer(0), default=0, help='start pose and gait noise')
     parser.add_argument('--start-pose', metavar='X,Y,HEADING_DEG',
                         help='start here instead of the seeded start: x and y in cm in the '
                              "environment's frame, heading in degrees counter-clockwise from "
