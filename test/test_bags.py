@@ -85,8 +85,16 @@ def test_record_a_lockstep_session_and_replay_it(procs, ros_node, tmp_path):
     common = min(len(live_commands), len(messages['/gait_command']))
     assert messages['/gait_command'][-common:] == live_commands[-common:]
     steps = len(paths[-1].poses) - 1
-    # Every step's pose; the start pose goes out before any subscriber can have matched.
-    assert steps <= len(messages['/pose']) <= steps + 1
+    # Every pose of the trial, the start among them: the simulator publishes its start pose
+    # again at the first step (its first one goes out before any subscriber can have
+    # matched, so /pose lacked it; found by a new-user pass). The bag's last steps + 1
+    # poses are the path's, in order.
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import deserialize_message
+    recorded = [deserialize_message(data, PoseStamped) for data in messages['/pose']]
+    assert len(recorded) >= steps + 1
+    assert [(p.pose.position.x, p.pose.position.y) for p in recorded[-(steps + 1):]] == \
+        [(p.pose.position.x, p.pose.position.y) for p in paths[-1].poses]
     assert common >= steps
     from rosbags.rosbag2 import Reader
     with Reader(bag) as reader:

@@ -162,8 +162,7 @@ class Simulator(Node):
             return
         if command.step != self.robot.steps:
             return  # a duplicate answer to a resent state, or a late one
-        self.robot.step(command.gait)
-        self.publish_state()
+        self.step(command.gait)
 
     def resend(self) -> None:
         if not self.robot.finished():
@@ -177,7 +176,16 @@ class Simulator(Node):
             # No command yet: repeat the state, so a controller started later gets one.
             self.resend()
             return
-        self.robot.step(self.latest_gait)
+        self.step(self.latest_gait)
+
+    def step(self, gait: int) -> None:
+        """Take one step with gait and publish the state after it."""
+        if self.robot.steps == 0:
+            # The start pose went out once at start, before any subscriber could have
+            # matched; again now, so that a recorder started before the trial's first step
+            # holds every pose of it, the start among them.
+            self.pose_pub.publish(self.path.poses[0])
+        self.robot.step(gait)
         self.publish_state()
 
 
