@@ -130,6 +130,7 @@ def test_a_worker_stopped_mid_run_leaves_the_run_and_changes_nothing(procs, tmp_
     text = log_text(coordinator)
     assert coordinator.returncode == 0, text
     assert 'worker left: /stop_test_worker_0/evaluate_designs' in text
+    assert 'on 2 workers (1 at the end), against' in text  # the efficiency line says so
     assert read_stats(stats.parent) == reference['longer']
 
 

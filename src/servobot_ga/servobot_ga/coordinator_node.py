@@ -156,11 +156,16 @@ class Coordinator(Node):
         with stop_raising():  # computed here, with no rcl call under way
             single = kernel_rate(problem.designs, problem.seeds, problem.scenario)
         workers = max(1, len(self.dispatcher.helpers))
+        # Every worker that answered counts for the whole run: one that left meanwhile
+        # lowers the figure, so the line says how many were left.
+        left = len(self.dispatcher.helpers & self.dispatcher.workers.keys())
+        at_end = f' ({left} at the end)' if left != workers else ''
         rate = counted.steps_per_s()
         self.get_logger().info(
             f'stack efficiency {rate / (workers * single):.2f}: '
             f'{rate / 1e6:.2f} M robot-steps/s of generation time over {counted.generations} '
-            f'generations ({what}) on {workers} worker{"s" if workers != 1 else ""}, against '
+            f'generations ({what}) on {workers} worker{"s" if workers != 1 else ""}{at_end}, '
+            'against '
             f'{single / 1e6:.2f} M/s of the kernel on one core (the last generation scored '
             'again in this process, best of 3)')
 

@@ -133,7 +133,7 @@ def test_a_chunk_of_a_vanished_worker_is_sent_again(clock):
     assert np.array_equal(gen.fitness[0], first_seeds(gen.problems[0]))
 
 
-def test_an_overdue_request_expires_after_request_timeout_s_and_goes_elsewhere(clock):
+def test_an_overdue_request_expires_after_request_timeout_s_and_goes_elsewhere(clock, caplog):
     d = dispatcher('a', 'b')
     gen = _Generation([problem(12)])
     a, b = d.workers['a'], d.workers['b']
@@ -143,7 +143,9 @@ def test_an_overdue_request_expires_after_request_timeout_s_and_goes_elsewhere(c
     d._expire(gen)
     assert len(d._in_flight) == 1 and not gen.retry  # not overdue yet
     clock.now += 0.02
-    d._expire(gen)
+    with caplog.at_level(logging.WARNING, logger='test_dispatch_requeue'):
+        d._expire(gen)
+    assert caplog.messages == ['worker a did not answer in 30 s; resending its designs']
     assert not d._in_flight and a.in_flight == 0
     assert a.excluded_until == clock.now + TIMEOUT_S  # a rests for a timeout
     assert d.ready_workers() == [b]
@@ -365,3 +367,22 @@ def test_the_checks_riding_in_a_failed_request_go_back_to_the_queue(clock):
     d._collect(gen, future)
     assert [job.indices.tolist() for job in gen.retry] == [list(range(8, 16))]
     assert [(job.indices.tolist(), job.avoid) for job in gen.verify] == [(list(range(8)), 'a')]
+
+
+def test_a_timeout_of_a_chunk_scored_by_its_backup_says_nothing_is_resent(clock, caplog):
+    # The timeout of a request whose designs a backup copy has scored sends nothing
+    # again; it said 'resending its designs' (found by a new-user pass, after a SIGKILL).
+    d = dispatcher('a', 'b')
+    gen = _Generation([problem(20)])
+    a, b = d.workers['a'], d.workers['b']
+    d._send(gen, a, d._cut(gen, a, [a]))
+    clock.now += BACKUP_AFTER * 20 * d._design_s + BACKUP_SLACK_S + 0.001
+    d._send(gen, b, d._next_job(gen, b, [a, b]))
+    d._collect(gen, b.client.answer())
+    assert gen.all_answered()
+    clock.now += TIMEOUT_S
+    with caplog.at_level(logging.WARNING, logger='test_dispatch_requeue'):
+        d._expire(gen)
+    assert caplog.messages == [
+        'worker a did not answer in 30 s; its designs were scored by another worker']
+    assert not gen.retry and not d._in_flight

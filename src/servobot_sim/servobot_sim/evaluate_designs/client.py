@@ -627,13 +627,17 @@ class Dispatcher:
             if gone or now - sent > self.request_timeout_s:
                 del self._in_flight[key]
                 worker = self._release(name)
+                # Its designs may have been scored since by a backup copy, or belong to a
+                # generation already complete: then nothing is sent again.
+                resent = of is gen and (job.verify or not gen.answered(job))
+                then = 'resending its designs' if resent else \
+                    'its designs were scored by another worker'
                 if worker is not None:
                     worker.excluded_until = now + self.request_timeout_s
                     self.node.get_logger().warning(
                         f'worker {name} did not answer in {self.request_timeout_s:.0f} s; '
-                        'resending its designs')
+                        + then)
                 else:
-                    self.node.get_logger().warning(f'worker {name} is gone; resending its '
-                                                   'designs')
+                    self.node.get_logger().warning(f'worker {name} is gone; {then}')
                 if of is gen:
                     self._requeue(gen, job)
