@@ -85,6 +85,11 @@ class BreedingDraws:
     mutation: np.ndarray   # (children, genome length) uniforms: a bit flips below its rate
 
 
+def logbook_text(saved: np.ndarray) -> str:
+    """Return the JSON text of a checkpoint's logbook: UTF-8 bytes (a string before 2026-12-24)."""
+    return saved.tobytes().decode() if saved.dtype == np.uint8 else str(saved)
+
+
 class GeneticAlgorithm:
     """Roulette selection, per-set single-point crossover, adaptive bit-flip mutation."""
 
@@ -104,6 +109,9 @@ class GeneticAlgorithm:
                 layout.pair_rules)
             self.population[:, on_bits] = 0
         self.logbook: list[dict[str, Any]] = []
+        # The logbook's records as JSON, the last one left out (the caller may still add
+        # to it): a checkpoint encodes only the records that came since the last one.
+        self._logbook_json: list[str] = []
         # The last evaluated generation and its fitness (validation ranks by it).
         self.evaluated_population: np.ndarray | None = None
         self.evaluated_fitness: np.ndarray | None = None
@@ -241,10 +249,25 @@ class GeneticAlgorithm:
                                      else np.zeros((0, self.layout.length), dtype=np.uint8)),
             'evaluated_fitness': (self.evaluated_fitness if self.evaluated_fitness is not None
                                   else np.zeros(0)),
-            'logbook': np.array(json.dumps(self.logbook)),
+            'logbook': np.frombuffer(self._logbook_text().encode(), dtype=np.uint8),
             'rng_state': np.array(json.dumps(self.rng.bit_generator.state)),
             'settings': np.array(json.dumps(dataclasses.asdict(self.settings))),
         }
+
+    def _logbook_text(self) -> str:
+        """
+        Return json.dumps(self.logbook), each record encoded once over the checkpoints.
+
+        The whole logbook as one numpy string (4 bytes a character), encoded anew at
+        every checkpoint, made a checkpoint of a 2000-generation run take about 45 ms
+        (every 10 generations, on the generation's time), growing with the run.
+        """
+        final = max(len(self.logbook) - 1, 0)
+        if len(self._logbook_json) > final:  # the logbook was cut or replaced
+            self._logbook_json = []
+        self._logbook_json += map(json.dumps, self.logbook[len(self._logbook_json):final])
+        return '[' + ', '.join(self._logbook_json + [json.dumps(record) for record in
+                                                     self.logbook[final:]]) + ']'
 
     def load_state_dict(self, state: Mapping[str, np.ndarray]) -> None:
         if int(state['seed']) != self.seed:
@@ -260,6 +283,7 @@ class GeneticAlgorithm:
         if 'evaluated_population' in state and len(state['evaluated_fitness']):
             self.evaluated_population = np.array(state['evaluated_population'], dtype=np.uint8)
             self.evaluated_fitness = np.array(state['evaluated_fitness'], dtype=np.float64)
-        self.logbook = json.loads(str(state['logbook']))
+        self.logbook = json.loads(logbook_text(state['logbook']))
+        self._logbook_json = []
         self.rng.bit_generator.state = json.loads(str(state['rng_state']))
         self._prepared = None

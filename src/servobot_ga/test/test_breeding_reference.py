@@ -13,7 +13,8 @@ import json
 
 import numpy as np
 
-from servobot_ga.evolution import GASettings, generation_rng, GeneticAlgorithm, trial_seeds
+from servobot_ga.evolution import (GASettings, generation_rng, GeneticAlgorithm,
+                                   logbook_text, trial_seeds)
 from servobot_ga.genome import decode, GenomeLayout
 
 # Recorded from commit d4f3d78 (before the breeding was made faster).
@@ -61,6 +62,9 @@ def _digest(layout, generations, resume_at=None):
         digest.update(json.dumps(record, sort_keys=True).encode())
         digest.update(ga.population.tobytes())
     state = ga.state_dict()
+    # The logbook is kept as UTF-8 bytes since 2026-12-24; hashed as the numpy string it
+    # was when the digests were recorded, so that its text must not have changed.
+    state['logbook'] = np.array(logbook_text(state['logbook']))
     for key in sorted(state):
         digest.update(key.encode() + np.ascontiguousarray(state[key]).tobytes())
     return digest.hexdigest()

@@ -156,6 +156,26 @@ def test_checkpoint_resume_is_identical():
         GeneticAlgorithm(settings, seed=12).load_state_dict(state)
 
 
+def test_a_checkpoints_logbook_is_the_whole_logbook_each_time():
+    # Each record is encoded once over the checkpoints, but the last, which the caller
+    # may still fill in (tell_generation adds its 'message' after tell).
+    import json
+    from servobot_ga.evolution import logbook_text
+    ga = GeneticAlgorithm(GASettings(population_size=10, generations=9), seed=3)
+    for _ in range(3):
+        run_generations(ga, 2, ones_fitness)
+        ga.logbook[-1]['message'] = f'after generation {ga.generation}'
+        assert logbook_text(ga.state_dict()['logbook']) == json.dumps(ga.logbook)
+        ga.logbook[-1]['message'] += ', checkpointed'  # the last record, after a checkpoint
+        assert logbook_text(ga.state_dict()['logbook']) == json.dumps(ga.logbook)
+    # A checkpoint of before 2026-12-24 holds the logbook as a numpy string: it resumes.
+    state = dict(ga.state_dict(), logbook=np.array(json.dumps(ga.logbook)))
+    resumed = GeneticAlgorithm(GASettings(population_size=10, generations=9), seed=3)
+    resumed.load_state_dict(state)
+    assert resumed.logbook == ga.logbook
+    assert logbook_text(resumed.state_dict()['logbook']) == json.dumps(ga.logbook)
+
+
 def test_trial_seeds_are_a_function_of_run_generation_individual_trial():
     seeds = trial_seeds(1, 0, np.arange(256), 3)
     assert seeds.shape == (256, 3) and len(np.unique(seeds)) == 768
