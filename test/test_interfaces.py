@@ -181,6 +181,8 @@ def test_the_bridge_refuses_bad_parameters_before_it_opens_the_port(procs, setti
     # Parameters without --ros-args: rcl would ignore them, or take one for a remap.
     ('servobot_ga', 'coordinator', ['-p', 'generations:=3'],
      "argument '-p' outside --ros-args"),
+    # A misspelt --help: it was taken for an argument outside --ros-args.
+    ('servobot_ga', 'coordinator', ['--hlep'], "unknown option '--hlep'; did you mean --help?"),
     ('servobot_sim', 'simulator', ['--ros-args', '-p', 'seed=5'],
      "Couldn't parse parameter override rule: '-p seed=5'"),
     ('servobot_ga', 'coordinator', ['--ros-args', 'generations:=5'],

@@ -43,6 +43,14 @@ def without_ros_arguments(argv: Sequence[str]) -> list[str]:
     return kept
 
 
+class _Deferred(Exception):
+    """An argparse error of parse_arguments' first pass, reported by its second."""
+
+
+def _raise_deferred(message: str) -> NoReturn:
+    raise _Deferred(message)
+
+
 def parse_arguments(parser: argparse.ArgumentParser,
                     argv: Sequence[str] | None = None) -> argparse.Namespace:
     """
@@ -58,9 +66,15 @@ def parse_arguments(parser: argparse.ArgumentParser,
     required = [action for action in parser._actions if action.required]
     for action in required:  # so that the parse below finds the unknown arguments
         action.required = False
+    # Any other error (a bad value) is left to the full parse, whose usage line shows the
+    # required options as required.
+    parser.error = _raise_deferred  # type: ignore[method-assign]
     try:
         _, unknown = parser.parse_known_args(argv)
+    except _Deferred:
+        unknown = []
     finally:
+        del parser.error
         for action in required:
             action.required = True
     if unknown:

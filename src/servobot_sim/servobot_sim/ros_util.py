@@ -549,6 +549,8 @@ def check_ros_arguments(argv: Sequence[str]) -> None:
         elif inside and arg == '--':
             inside = False
         elif not inside and arg not in HELP_FLAGS:
+            if arg.startswith('-') and difflib.get_close_matches(arg, HELP_FLAGS, n=1):
+                cli_error(f'{program}: unknown option {arg!r}; did you mean --help?')
             cli_error(f'{program}: argument {arg!r} outside --ros-args; a node takes its '
                       f'settings as parameters after it: {program} --ros-args -p NAME:=VALUE '
                       '(--help lists them)')

@@ -71,3 +71,14 @@ def test_an_integer_within_its_bounds_parses():
     assert parse_arguments(options, ['--domain-id', '232']).domain_id == 232
     with pytest.raises(SystemExit):
         parse_arguments(options, ['--domain-id', '233'])
+
+
+def test_a_bad_value_shows_the_usage_with_the_required_options(capsys):
+    # The first pass, which sets the required options aside, reported it: its usage line
+    # showed [--design DESIGN] as optional (found by a new-user pass).
+    options = parser()
+    with pytest.raises(SystemExit):
+        parse_arguments(options, ['--design', 'd', '--environment', 'e', '--seed', 'abc'])
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0].startswith('usage: assess') and '[--design' not in lines[0]
+    assert lines[-1] == "assess: error: argument --seed: invalid int value: 'abc'"
