@@ -162,6 +162,7 @@ BENCH_SIZES = {
     'bench_dispatch': ['--generations', '2', '--population', '16'],
     'bench_stack': ['--generations', '2', '--population', '16'],
     'bench_unequal': ['--generations', '2', '--population', '16'],
+    'bench_roundtrip': ['--count', '20'],
     'bench_lab.sh': ['2', '16'],  # generations, population
 }
 BENCH_LAST_LINES = {
@@ -169,6 +170,7 @@ BENCH_LAST_LINES = {
     'bench_dispatch': r'in_process_s=\S+ distributed_s=\S+ overhead_pct=\S+',
     'bench_stack': r'stack_efficiency=\d+\.\d{3}',
     'bench_unequal': r'unequal_efficiency=\d+\.\d{3}',
+    'bench_roundtrip': r'back_to_back_ms=\d+\.\d{3} after_pause_ms=\d+\.\d{3}',
     'bench_lab.sh':
         r'plain_s=\S+ delayed_s=\S+ netem_overhead_pct=\S+ method=(netem|userspace_hub)',
 }

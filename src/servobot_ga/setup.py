@@ -28,6 +28,7 @@ setup(
             'bench_dispatch = servobot_ga.bench_dispatch:main',
             'bench_stack = servobot_ga.bench_stack:main',
             'bench_unequal = servobot_ga.bench_stack:unequal_main',
+            'bench_roundtrip = servobot_ga.bench_roundtrip:main',
             'assess = servobot_ga.lab.assess:main',
             'experiment = servobot_ga.lab.experiment_command:main',
             'bag_plots = servobot_ga.lab.bag_plots:main',
