@@ -47,8 +47,12 @@ class _Deferred(Exception):
     """An argparse error of parse_arguments' first pass, reported by its second."""
 
 
-def _raise_deferred(message: str) -> NoReturn:
-    raise _Deferred(message)
+def _raise_deferred(*args: object) -> NoReturn:
+    raise _Deferred(*args)
+
+
+def _ignore(*_args: object) -> None:
+    pass
 
 
 def parse_arguments(parser: argparse.ArgumentParser,
@@ -66,15 +70,17 @@ def parse_arguments(parser: argparse.ArgumentParser,
     required = [action for action in parser._actions if action.required]
     for action in required:  # so that the parse below finds the unknown arguments
         action.required = False
-    # Any other error (a bad value) is left to the full parse, whose usage line shows the
-    # required options as required.
-    parser.error = _raise_deferred  # type: ignore[method-assign]
+    # Any other error (a bad value) and --help are left to the full parse, whose usage
+    # line shows the required options as required.
+    parser.error = _raise_deferred  # type: ignore[method-assign,assignment]
+    parser.exit = _raise_deferred  # type: ignore[method-assign,assignment]
+    parser.print_help = _ignore  # type: ignore[method-assign,assignment]
     try:
         _, unknown = parser.parse_known_args(argv)
     except _Deferred:
         unknown = []
     finally:
-        del parser.error
+        del parser.error, parser.exit, parser.print_help
         for action in required:
             action.required = True
     if unknown:

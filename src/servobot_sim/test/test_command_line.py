@@ -82,3 +82,11 @@ def test_a_bad_value_shows_the_usage_with_the_required_options(capsys):
     lines = capsys.readouterr().err.splitlines()
     assert lines[0].startswith('usage: assess') and '[--design' not in lines[0]
     assert lines[-1] == "assess: error: argument --seed: invalid int value: 'abc'"
+
+
+def test_help_shows_the_required_options_as_required(capsys):
+    with pytest.raises(SystemExit) as stop:
+        parse_arguments(parser(), ['--help'])
+    assert stop.value.code == 0
+    usage = capsys.readouterr().out.splitlines()[0]
+    assert usage == 'usage: assess [-h] --design DESIGN --environment ENVIRONMENT [--seed SEED]'
