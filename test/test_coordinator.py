@@ -355,14 +355,18 @@ def test_an_unwritable_output_dir_is_one_line(procs):
     assert "field 'output_dir' = '/proc/x'" in text and 'Traceback' not in text, text
 
 
-def test_no_worker_at_all_checkpoints_and_exits(procs, tmp_path):
+@pytest.mark.parametrize('min_workers', [0, 1])
+def test_no_worker_at_all_checkpoints_and_exits(procs, tmp_path, min_workers):
     # worker_group lab_b (default empty): the advice gives the command that starts a
-    # worker in it.
+    # worker in it. min_workers 1 (default 0), as experiment --parallel sets it: a wait
+    # for workers that found none went on into the first generation ('0 workers ready')
+    # and waited as long again there (found by a new-user pass).
     process = procs.start('c', coordinator_command(
         tmp_path / 'runs', 'alone', local_workers=0, no_worker_timeout_s=1.0,
-        worker_group='lab_b', **SMALL))
+        worker_group='lab_b', min_workers=min_workers, **SMALL))
     assert process.wait(timeout=30) == 3
     text = log_text(process)
+    assert 'workers ready' not in text, text
     assert "no EvaluateDesigns worker for 1 s in worker_group 'lab_b'" in text, text
     assert 'ros2 run servobot_sim worker --ros-args -p worker_group:=lab_b,' in text, text
     assert (tmp_path / 'runs' / 'alone' / 'checkpoint.npz').exists()

@@ -125,6 +125,8 @@ class Coordinator(Node):
         if self.p['min_workers']:
             found = self.dispatcher.wait_for_workers(self.p['min_workers'],
                                                      self.p['no_worker_timeout_s'])
+            if not found:  # none for no_worker_timeout_s: the first generation would wait
+                raise self.dispatcher.no_workers_error()  # as long again before it stops
             log.info(f'{found} workers ready (waited for {self.p["min_workers"]})')
         self.started = time.monotonic()
         self.last_progress = -math.inf

@@ -19,7 +19,7 @@ import os
 import signal
 import sys
 import textwrap
-from typing import NoReturn
+from typing import Any, NoReturn
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
@@ -67,9 +67,12 @@ def parse_arguments(parser: argparse.ArgumentParser,
     (argparse's usage and error line, exit 2), naming the nearest option.
     """
     argv = without_ros_arguments(sys.argv[1:] if argv is None else argv)
-    required = [action for action in parser._actions if action.required]
-    for action in required:  # so that the parse below finds the unknown arguments
-        action.required = False
+    # Required options and groups (`one of --trials --bag`) set aside, so that the parse
+    # below finds the unknown arguments.
+    options: list[Any] = [*parser._actions, *parser._mutually_exclusive_groups]
+    required = [item for item in options if item.required]
+    for item in required:
+        item.required = False
     # Any other error (a bad value) and --help are left to the full parse, whose usage
     # line shows the required options as required.
     parser.error = _raise_deferred  # type: ignore[method-assign,assignment]
@@ -81,8 +84,8 @@ def parse_arguments(parser: argparse.ArgumentParser,
         unknown = []
     finally:
         del parser.error, parser.exit, parser.print_help
-        for action in required:
-            action.required = True
+        for item in required:
+            item.required = True
     if unknown:
         options = [option for action in parser._actions for option in action.option_strings]
         nearest = difflib.get_close_matches(unknown[0].split('=', 1)[0], options, n=1)

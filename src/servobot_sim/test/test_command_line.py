@@ -90,3 +90,19 @@ def test_help_shows_the_required_options_as_required(capsys):
     assert stop.value.code == 0
     usage = capsys.readouterr().out.splitlines()[0]
     assert usage == 'usage: assess [-h] --design DESIGN --environment ENVIRONMENT [--seed SEED]'
+
+
+def test_a_misspelt_option_is_named_before_a_required_group(capsys):
+    # fit_gaits and calibrate_lights: one of --trials --bag is required, and --out; the
+    # group's error came first (found by a new-user pass).
+    options = argparse.ArgumentParser(prog='fit_gaits')
+    source = options.add_mutually_exclusive_group(required=True)
+    source.add_argument('--trials')
+    options.add_argument('--out', required=True)
+    for argv, error in ((['--out', 'x', '--hlep'],
+                         "unrecognized argument '--hlep'; did you mean --help?"),
+                        (['--outt', 'x'], "unrecognized argument '--outt'; did you mean --out?"),
+                        (['--out', 'x'], 'one of the arguments --trials is required')):
+        with pytest.raises(SystemExit):
+            parse_arguments(options, argv)
+        assert capsys.readouterr().err.splitlines()[-1] == f'fit_gaits: error: {error}'

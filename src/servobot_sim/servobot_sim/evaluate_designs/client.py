@@ -227,6 +227,17 @@ class Dispatcher:
             self.executor.spin_once(timeout_sec=0.1)
         return len(self.ready_workers())
 
+    def no_workers_error(self) -> NoWorkersError:
+        """Return the error of no worker for no_worker_timeout_s, with how to start one."""
+        group = (f' --ros-args -p worker_group:={self.worker_group}'
+                 if self.worker_group else '')
+        return NoWorkersError(
+            f'no EvaluateDesigns worker for {self.no_worker_timeout_s:.0f} s in '
+            f'worker_group {self.worker_group!r}; start workers '
+            f'(ros2 run servobot_sim worker{group}, or install/servobot_sim/lib/'
+            f'servobot_sim/worker{group}) on the same ROS_DOMAIN_ID, or set '
+            'local_workers > 0')
+
     def ready_workers(self) -> list[_Worker]:
         now = time.monotonic()
         return [w for w in self.workers.values()
@@ -259,14 +270,7 @@ class Dispatcher:
             if ready or self._in_flight:
                 idle_since = time.monotonic()
             elif time.monotonic() - idle_since > self.no_worker_timeout_s:
-                group = (f' --ros-args -p worker_group:={self.worker_group}'
-                         if self.worker_group else '')
-                raise NoWorkersError(
-                    f'no EvaluateDesigns worker for {self.no_worker_timeout_s:.0f} s in '
-                    f'worker_group {self.worker_group!r}; start workers '
-                    f'(ros2 run servobot_sim worker{group}, or install/servobot_sim/lib/'
-                    f'servobot_sim/worker{group}) on the same ROS_DOMAIN_ID, or set '
-                    'local_workers > 0')
+                raise self.no_workers_error()
             # Round robin, one request per worker and pass, so that the first (largest)
             # chunks of a generation go to different workers.
             hungry = sorted(ready, key=lambda w: w.in_flight)
