@@ -31,8 +31,8 @@ from rclpy.executors import ExternalShutdownException
 from servobot_msgs.srv import EvaluateDesigns
 from servobot_sim.bench_sim import random_designs
 from servobot_sim.cli import die_with_parent, integer, parse_arguments
-from servobot_sim.evaluate_designs.codec import make_request, scenario_messages, to_array
-from servobot_sim.model.evaluation import load_scenario
+from servobot_sim.evaluate_designs.codec import fill_response, make_request, scenario_messages
+from servobot_sim.model.evaluation import EvaluationResult, load_scenario
 from servobot_sim.ros_util import DirectService, ResponseWaitSet
 
 DESIGNS, TRIALS = 256, 3
@@ -40,13 +40,11 @@ DESIGNS, TRIALS = 256, 3
 
 def canned_answer(response: EvaluateDesigns.Response) -> EvaluateDesigns.Response:
     """Fill response as a worker's answer to a paper-sized request (all zeros)."""
-    response.result = EvaluateDesigns.Response.RESULT_OK
-    response.success = True
-    response.fitness = to_array(np.zeros(DESIGNS), np.float64)
-    response.trial_success = to_array(np.zeros(DESIGNS * TRIALS), np.uint8)
-    response.trial_steps = to_array(np.zeros(DESIGNS * TRIALS), np.uint32)
-    response.trial_final_distance_cm = to_array(np.zeros(DESIGNS * TRIALS), np.float64)
-    return response
+    trials = np.zeros((DESIGNS, TRIALS))
+    return fill_response(response, EvaluationResult(
+        fitness=np.zeros(DESIGNS), trial_success=trials.astype(bool),
+        trial_steps=trials.astype(np.uint32), trial_distance_cm=trials, robot_steps=0,
+        compute_time_s=0.0))
 
 
 def serve(service_name: str) -> None:

@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.service import Service
 
-from servobot_sim.cli import cli_error, parameters_help
+from servobot_sim.cli import cli_error, parameters_help, without_ros_arguments
 from servobot_sim.model.config import ConfigError, load_yaml
 
 # The project's QoS profiles, built once. LATCHED: the last message is kept for
@@ -542,13 +542,8 @@ def check_ros_arguments(argv: Sequence[str]) -> None:
     malformed one inside (rcl's own errors are tracebacks) is refused here.
     """
     program = os.path.basename(argv[0]) if argv else 'node'
-    inside = False
-    for arg in argv[1:]:
-        if arg == '--ros-args':
-            inside = True
-        elif inside and arg == '--':
-            inside = False
-        elif not inside and arg not in HELP_FLAGS:
+    for arg in without_ros_arguments(argv[1:]):
+        if arg not in HELP_FLAGS:
             if arg.startswith('-') and difflib.get_close_matches(arg, HELP_FLAGS, n=1):
                 cli_error(f'{program}: unknown option {arg!r}; did you mean --help?')
             cli_error(f'{program}: argument {arg!r} outside --ros-args; a node takes its '
