@@ -37,6 +37,7 @@ coordinator:
     collision_response: slide
     # distribution
     local_workers: 2         # 0: use only workers already running on the ROS domain
+    evaluate_here: false     # true: the coordinator scores a share too (local_workers = cores - 1)
     min_workers: 0           # wait for this many workers before the first generation
     request_timeout_s: 10.0
     no_worker_timeout_s: 60.0

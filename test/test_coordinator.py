@@ -78,6 +78,17 @@ def test_two_workers_give_the_same_stats_as_one(procs, tmp_path, reference):
     assert read_stats(run) == reference['small']
 
 
+def test_the_coordinator_scoring_a_share_itself_gives_the_same_stats(procs, tmp_path,
+                                                                       reference):
+    # evaluate_here with one local worker: the coordinator's process is the second worker.
+    # min_workers 1: the coordinator would not wait for it, and this short run could end
+    # before the worker has started.
+    run = run_coordinator(procs, tmp_path, 'here', local_workers=1, evaluate_here=True,
+                          min_workers=1, **SMALL)
+    assert read_stats(run) == reference['small']
+    assert 'on 2 workers, against' in (tmp_path / 'here.log').read_text()
+
+
 def test_sigkill_of_a_worker_mid_run_changes_nothing(procs, tmp_path, reference):
     workers = [procs.start(f'w{i}', worker_command(f'kill_test_worker_{i}')) for i in range(2)]
     # request_timeout_s 30: only re-sending the dead worker's chunks at once (not the

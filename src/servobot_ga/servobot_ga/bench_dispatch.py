@@ -70,9 +70,15 @@ def arguments(description: str, argv: list[str] | None,
                         help='the Dispatcher\'s requests per worker and generation')
     parser.add_argument('--min-chunk-designs', type=integer(1), default=8,
                         help='the Dispatcher\'s smallest request, in designs')
+    parser.add_argument('--evaluate-here', action='store_true',
+                        help='the coordinator scores a share of each generation itself, as '
+                             'one of the --workers (the coordinator\'s evaluate_here)')
     parser.add_argument('--slowdown', type=float, default=2.0,
                         help='bench_unequal: how many times slower the slow worker is')
     args = parse_arguments(parser, (argv or sys.argv)[1:])
+    if args.evaluate_here and args.workers < 2:
+        parser.error('--evaluate-here makes this process one of --workers, so it needs '
+                     '--workers 2 or more (one worker process at least)')
     args.scenario = load_scenario(args.environment, 'params/gaits.yaml',
                                   'params/sensor_base.yaml')
     args.settings = GASettings(population_size=args.population, generations=args.generations)
@@ -121,14 +127,16 @@ class DistributedRuns:
         executor = SingleThreadedExecutor()
         executor.add_node(self.node)
         log_dir = tempfile.mkdtemp(prefix='bench_dispatch_')
-        self.workers = LocalWorkers(self.args.workers, log_dir, f'bench{os.getpid()}',
+        processes = self.args.workers - self.args.evaluate_here
+        self.workers = LocalWorkers(processes, log_dir, f'bench{os.getpid()}',
                                     slowdowns=self.slowdowns)
         self.dispatcher = Dispatcher(self.node, executor,
                                      batches_per_worker=self.args.batches_per_worker,
                                      min_chunk_designs=self.args.min_chunk_designs,
                                      worker_group=self.workers.group,
-                                     dead_services=self.workers.dead_services)
-        self.dispatcher.wait_for_workers(self.args.workers, 60)
+                                     dead_services=self.workers.dead_services,
+                                     evaluate_here=self.args.evaluate_here)
+        self.dispatcher.wait_for_workers(processes, 60)
         evaluate_in_process(*tiny_scenario_and_designs())  # compile before timing
         return self
 
@@ -168,8 +176,8 @@ class DistributedRuns:
         if d.spreads_s:
             names = sorted({name for share in d.shares for name in share})
             designs = ', '.join(
-                f'{name.split("/")[-2]} {statistics.median(s.get(name, 0) for s in d.shares):g}'
-                for name in names)
+                f'{name.split("/")[-2] if "/" in name else name} '
+                f'{statistics.median(s.get(name, 0) for s in d.shares):g}' for name in names)
             print(f'answers of a generation: {statistics.median(d.spreads_s) * 1e3:.2f} ms from '
                   f'the first to the last (median); designs per worker (median): {designs}')
         return local, remote

@@ -19,6 +19,10 @@ capacity. Both runs must give the in-process run's statistics. Each repeat is
 a distributed run and its in-process replay, advancing in turns `--segment`
 generations at a time (the machine's speed drifts); the figure is the median
 repeat's.
+
+With `--evaluate-here` the coordinator is one of the `--workers` (the
+coordinator's evaluate_here: a share scored in this process's own thread),
+beside one worker process fewer; in bench_unequal it is the full-speed one.
 """
 
 from __future__ import annotations

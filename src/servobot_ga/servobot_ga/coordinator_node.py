@@ -106,7 +106,7 @@ class Coordinator(Node):
             verify_fraction=p['verify_fraction'], worker_group=p['worker_group'],
             private_group=self.local_workers.group if self.local_workers else None,
             dead_services=self.local_workers.dead_services if self.local_workers else None,
-            seed=p['seed'])
+            seed=p['seed'], evaluate_here=p['evaluate_here'])
 
     def _declare_parameters(self):
         # The schema and its checks are run/parameters.py's; declare() enforces the ranges.
@@ -160,7 +160,7 @@ class Coordinator(Node):
         workers = max(1, len(self.dispatcher.helpers))
         # Every worker that answered counts for the whole run: one that left meanwhile
         # lowers the figure, so the line says how many were left.
-        left = len(self.dispatcher.helpers & self.dispatcher.workers.keys())
+        left = len(self.dispatcher.helpers & self.dispatcher.present())
         at_end = f' ({left} at the end)' if left != workers else ''
         rate = counted.steps_per_s()
         self.get_logger().info(
@@ -276,6 +276,7 @@ class Coordinator(Node):
 
     def close(self) -> None:
         self.plotter.shutdown(wait=True)
+        self.dispatcher.close()
         if self.local_workers is not None:
             self.local_workers.close()
             self.local_workers = None

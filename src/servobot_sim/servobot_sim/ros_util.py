@@ -457,21 +457,30 @@ class ResponseWaitSet:
     def __init__(self, context: Context):
         self.context = context
         self._wait_set: Any = None
-        self._size = -1
+        self._size: tuple[int, bool] | None = None
 
-    def wait(self, clients: Sequence[Any], timeout_s: float) -> int:
-        """Wait up to timeout_s for answers to clients; complete their futures; return how many."""
-        if len(clients) != self._size:
+    def wait(self, clients: Sequence[Any], timeout_s: float, wake: Any = None) -> int:
+        """
+        Wait up to timeout_s for answers to clients; complete their futures; return how many.
+
+        wake, a GuardCondition, also ends the wait when triggered (or triggered before).
+        """
+        size = (len(clients), wake is not None)
+        if size != self._size:
             handle: Any = self.context.handle
             with handle:
-                self._wait_set = _rclpy.WaitSet(0, 0, 0, len(clients), 0, 0, handle)
-            self._size = len(clients)
+                self._wait_set = _rclpy.WaitSet(0, int(size[1]), 0, len(clients), 0, 0, handle)
+            self._size = size
         with contextlib.ExitStack() as held:
             for client in clients:
                 held.enter_context(client.handle)
+            if wake is not None:
+                held.enter_context(wake.handle)
             self._wait_set.clear_entities()
             for client in clients:
                 self._wait_set.add_client(client.handle)
+            if wake is not None:
+                self._wait_set.add_guard_condition(wake.handle)
             self._wait_set.wait(int(timeout_s * 1e9))
             if not self.context.ok():
                 raise ExternalShutdownException()

@@ -79,6 +79,9 @@ PARAMETERS = (
               'lowest_index (tactile first) or highest_index (paper: unstated).'),
     Parameter('local_workers', 2, 'Worker processes this coordinator starts and stops '
               'itself; 0 uses only workers already on the domain.', 0, 256),
+    Parameter('evaluate_here', False, 'The coordinator scores a share of every generation '
+              'itself too, as one more worker (with local_workers = cores - 1 on its machine); '
+              'results do not depend on it.'),
     Parameter('min_workers', 0, 'Wait for this many workers before the first generation (at '
               'most no_worker_timeout_s); results do not depend on it.', 0, 100000),
     Parameter('request_timeout_s', 10.0, 'A request unanswered this long goes to another '

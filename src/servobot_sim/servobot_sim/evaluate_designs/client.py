@@ -21,7 +21,9 @@ designs appended to that worker's own request of the same round; when the two
 differ, the coordinator's own kernel settles which worker is wrong and
 that worker is excluded for the run, its answers of the generation redone.
 Workers are found by service type, within one `worker_group` (the service
-namespace), so they may join or leave at any time.
+namespace), so they may join or leave at any time. With `evaluate_here` this
+process is one more worker (HERE): its share is scored by its own kernel in a
+thread of its own, while the requests of the others are out.
 
 The waits (`evaluate_all`, `wait_for_workers`) look at `stopped()` (by default
 ros_util.stop_requested: Ctrl-C or SIGTERM, once the process installed its
@@ -31,13 +33,15 @@ StopRequest) before every wait of at most 0.1 s, and raise ros_util.Stopped.
 from __future__ import annotations
 
 import collections
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+import concurrent.futures
 import dataclasses
 import math
 import time
 from typing import TYPE_CHECKING
 
 import numpy as np
+from rclpy.guard_condition import GuardCondition
 from servobot_msgs.srv import EvaluateDesigns
 
 from servobot_sim.evaluate_designs.codec import from_array, make_request, scenario_messages
@@ -47,7 +51,7 @@ from servobot_sim.ros_util import ResponseWaitSet, stop_requested, Stopped
 if TYPE_CHECKING:
     from servobot_sim.evaluate_designs.codec import Problem, Result
     from servobot_sim.model.design import DesignBatch
-    from servobot_sim.model.evaluation import Scenario
+    from servobot_sim.model.evaluation import EvaluationResult, Scenario
 
 SERVICE_TYPE = 'servobot_msgs/srv/EvaluateDesigns'
 BACKUP_AFTER = 3.0    # an answer this many times later than expected is overdue
@@ -59,9 +63,15 @@ CHECK_PATIENCE_S = 1.0
 OTHERS_PERIOD_S = 0.1
 
 
+def evaluate_designs(designs: DesignBatch, seeds: np.ndarray,
+                     scenario: Scenario) -> EvaluationResult:
+    """Score a batch with this process's kernel (imported late: it compiles numba)."""
+    from servobot_sim.model.evaluation import evaluate_designs as evaluate
+    return evaluate(designs, seeds, scenario)
+
+
 def _evaluate_here(designs, seeds, scenario):
     """Score a batch with this process's kernel: the default referee."""
-    from servobot_sim.model.evaluation import evaluate_designs
     result = evaluate_designs(designs, seeds, scenario)
     return result.fitness, result.trial_success, result.robot_steps
 
@@ -70,10 +80,14 @@ class NoWorkersError(RuntimeError):
     """No worker was available for longer than the configured time."""
 
 
+# The name of the coordinator's own share (evaluate_here): a worker without a service.
+HERE = '(the coordinator)'
+
+
 class _Worker:
     def __init__(self, name, client):
         self.name = name
-        self.client = client
+        self.client = client  # None: this process (HERE), which scores its jobs itself
         self.in_flight = 0
         self.excluded_until = 0.0
         # Kernel seconds a design takes this worker (its answers' compute_time_s, which
@@ -141,10 +155,11 @@ class _Generation:
     def all_answered(self) -> bool:
         return all((o != None).all() for o in self.owner)  # noqa: E711
 
-    def complete(self, in_flight: dict[int, tuple]) -> bool:
+    def complete(self, pending: Iterable[tuple]) -> bool:
+        """pending: the (future, worker, job, sent, generation) of every job not answered."""
         return (not self.left_to_cut() and not self.retry and not self.verify
                 and not any(e[4] is self and e[2].verify and not e[2].given_up
-                            for e in in_flight.values())
+                            for e in pending)
                 and self.all_answered())
 
 
@@ -155,7 +170,7 @@ class Dispatcher:
                  batches_per_worker=1, max_in_flight=2, discovery_period_s=0.5,
                  min_chunk_designs=8, verify_fraction=0.0, worker_group='',
                  private_group=None, dead_services=None, seed=0, referee=None,
-                 direct_responses=True, stopped=stop_requested):
+                 direct_responses=True, stopped=stop_requested, evaluate_here=False):
         self.node = node
         self.executor = executor
         self.request_timeout_s = request_timeout_s
@@ -174,6 +189,15 @@ class Dispatcher:
         self.referee = referee or _evaluate_here
         self.stopped = stopped  # () -> bool: whether to stop waiting, raising Stopped
         self.workers = {}
+        # evaluate_here: this process takes a share of every generation too, scored with its
+        # own kernel while the workers compute theirs (a worker with no request to send).
+        # Its jobs run in a thread of their own (the kernel releases the GIL), so that the
+        # workers' answers are still taken, and timed, when they come.
+        self.here = _Worker(HERE, None) if evaluate_here else None
+        self._here_running: tuple | None = None  # (future, HERE, job, when cut, generation)
+        self._here_pool = concurrent.futures.ThreadPoolExecutor(
+            1, thread_name_prefix='evaluate_here') if evaluate_here else None
+        self._here_done = GuardCondition(None, None, node.context) if evaluate_here else None
         self.banned = set()  # lying or dead workers, never taken back during the run
         self.helpers = set()  # every worker that answered, for the efficiency figure
         self.compute_time_s = 0.0
@@ -221,11 +245,11 @@ class Dispatcher:
     def wait_for_workers(self, count: int, timeout_s: float) -> int:
         """Spin until `count` workers are ready (or timeout_s passes); return how many are."""
         deadline = time.monotonic() + timeout_s
-        while len(self.ready_workers()) < count and time.monotonic() < deadline:
+        while len(self.remote_workers()) < count and time.monotonic() < deadline:
             self._check_stop()
             self.discover(force=True)
             self.executor.spin_once(timeout_sec=0.1)
-        return len(self.ready_workers())
+        return len(self.remote_workers())
 
     def no_workers_error(self) -> NoWorkersError:
         """Return the error of no worker for no_worker_timeout_s, with how to start one."""
@@ -239,9 +263,30 @@ class Dispatcher:
             'local_workers > 0')
 
     def ready_workers(self) -> list[_Worker]:
+        """Return the workers that can take a request now (the coordinator's share last)."""
         now = time.monotonic()
-        return [w for w in self.workers.values()
-                if w.excluded_until <= now and w.client.service_is_ready()]
+        ready = [w for w in self.workers.values()
+                 if w.excluded_until <= now and w.client.service_is_ready()]
+        if self.here is not None and HERE not in self.banned:
+            ready.append(self.here)
+        return ready
+
+    def present(self) -> set[str]:
+        """Return the names of the workers in the run now: those on the graph, and HERE."""
+        names = set(self.workers)
+        if self.here is not None and HERE not in self.banned:
+            names.add(HERE)
+        return names
+
+    def close(self) -> None:
+        """Let this process's share end (milliseconds of kernel work): its thread stops."""
+        if self._here_pool is not None:
+            self._here_pool.shutdown(wait=True)
+            self._here_done.destroy()
+
+    def remote_workers(self) -> list[_Worker]:
+        """Return the ready workers on the ROS domain (not the coordinator's own share)."""
+        return [w for w in self.ready_workers() if w.client is not None]
 
     def prepare(self, scenarios: Sequence[Scenario]) -> None:
         """Make the requests' scenario part for a coming evaluate_all's scenarios."""
@@ -260,9 +305,9 @@ class Dispatcher:
         work of the coordinator that need not hold the workers up.
         """
         gen = _Generation(problems, self._prepared)
-        self.discover(force=not self.ready_workers())
+        self.discover(force=not self.remote_workers())
         idle_since = time.monotonic()
-        while not gen.complete(self._in_flight):
+        while not gen.complete(self._pending()):
             # Before anything is sent, too: a stop between generations starts none.
             self._check_stop()
             self.discover()
@@ -287,7 +332,7 @@ class Dispatcher:
                         for w in ready))
             if gen.all_answered() and not gen.left_to_cut() and not gen.retry:
                 self._give_up_overdue_checks(gen)
-            if gen.complete(self._in_flight):
+            if gen.complete(self._pending()):
                 # Its last checks were just dropped or given up. Waiting now would wait
                 # out the timeout on an earlier generation's requests to a worker that
                 # died (or on nothing): 50-100 ms a generation for the rest of the run.
@@ -296,6 +341,7 @@ class Dispatcher:
             # Answers are found by polling: a done-callback would cost a wake-up per answer.
             for future in [e[0] for e in self._in_flight.values() if e[0].done()]:
                 self._collect(gen, future)
+            self._collect_here(gen)
             self._expire(gen)
         self.notes = gen.notes
         if len(gen.answer_times) > 1:
@@ -317,28 +363,68 @@ class Dispatcher:
         """Wait for answers, and serve the node's other entities (parameters) now and then."""
         clients = {entry[1]: self.workers[entry[1]].client for entry in self._in_flight.values()
                    if entry[1] in self.workers}
+        here = self._here_running is not None
         now = time.monotonic()
-        if self._responses is None or not clients \
+        if self._responses is None or not (clients or here) \
                 or now - self._others_served >= OTHERS_PERIOD_S:
             self._others_served = now
-            self.executor.spin_once(timeout_sec=0.05 if self._in_flight else 0.1)
-        else:
-            self._responses.wait(list(clients.values()), 0.05)
+            # The executor does not see this process's share end: it only looks then.
+            self.executor.spin_once(
+                timeout_sec=0.001 if here else 0.05 if self._in_flight else 0.1)
+            if not here or self._responses is None:
+                return
+        self._responses.wait(list(clients.values()), 0.05, self._here_done if here else None)
 
     def _send_round(self, gen, hungry, ready):
         """Send each hungry worker its next job, or drop it from hungry when it has none."""
         jobs = []
         for worker in list(hungry):
             job = None
-            if worker.in_flight < self.max_in_flight:
+            # This process scores one job at a time, started once the round's requests are out.
+            if worker.in_flight < (self.max_in_flight if worker.client else 1):
                 job = self._next_job(gen, worker, ready)
             if job is None:
                 hungry.remove(worker)
             else:
                 jobs.append((worker, job))
         self._attach_checks(gen, jobs)
+        here = [(worker, job) for worker, job in jobs if worker.client is None]
         for worker, job in jobs:
-            self._send(gen, worker, job)
+            if worker.client is not None:
+                self._send(gen, worker, job)
+        for worker, job in here:  # at most one: this process takes one job at a time
+            designs, seeds, scenario = gen.problems[job.problem]
+            i = job.designs()
+            future = self._here_pool.submit(self._score_here, designs[i], seeds[i], scenario)
+            self._here_running = (future, HERE, job, time.monotonic(), gen)
+            worker.in_flight += 1
+
+    def _score_here(self, designs, seeds, scenario):
+        """Score a job of this process's share (in its thread); wake the generation's wait."""
+        try:
+            return evaluate_designs(designs, seeds, scenario)
+        finally:
+            self._here_done.trigger()
+
+    def _collect_here(self, gen):
+        """File this process's answer, once its thread has it."""
+        if self._here_running is None or not self._here_running[0].done():
+            return
+        future, _, job, cut, of = self._here_running
+        self._here_running = None
+        self.here.in_flight = 0
+        result = future.result()  # the kernel's error, if any, is the coordinator's own
+        if of is gen and HERE not in self.banned:
+            self._answered(gen, job, HERE, self.here, cut, result.fitness,
+                           result.trial_success, result.trial_steps, result.robot_steps,
+                           result.compute_time_s)
+
+    def _pending(self):
+        """Return the (future, worker, job, sent, generation) of every job not yet answered."""
+        pending = list(self._in_flight.values())
+        if self._here_running is not None:
+            pending.append(self._here_running)
+        return pending
 
     @staticmethod
     def _attach_checks(gen, jobs):
@@ -399,7 +485,7 @@ class Dispatcher:
         sample = job.indices[self.rng.random(len(job.indices)) < self.verify_fraction]
         if not len(sample):
             return
-        if len([w for w in self.workers if w not in self.banned]) < 2:
+        if len(self.present() - self.banned) < 2:
             if not self._warned_single:
                 self.node.get_logger().warning('verify_fraction: one worker only, nothing '
                                                'to check its answers against')
@@ -505,25 +591,11 @@ class Dispatcher:
         if response is not None and response.success and len(response.fitness) == n \
                 and len(response.trial_success) == n * trials \
                 and (not job.riders or len(response.trial_steps) == n * trials):
-            fitness = from_array(response.fitness, np.float64)
-            success = from_array(response.trial_success, np.uint8).reshape(n, trials) > 0
-            self.compute_time_s += response.compute_time_s
-            self._design_s += 0.2 * (response.compute_time_s / n - self._design_s)
-            if worker is not None:
-                self._time_worker(worker, sent, n, response.compute_time_s)
-            self.helpers.add(name)
-            # The job's own designs come first. robot_steps counts the riders' too, which
-            # re-evaluate designs (a check's steps are never counted): the job's own are
-            # the sum of its trials' steps.
-            own = len(job.indices)
-            steps = response.robot_steps if not job.riders else int(
-                from_array(response.trial_steps, np.uint32)[:own * trials].sum(dtype=np.int64))
-            self._land(gen, job, name, fitness[:own], success[:own], steps)
-            start = own
-            for rider in job.riders:
-                stop = start + len(rider.indices)
-                self._land(gen, rider, name, fitness[start:stop], success[start:stop], 0)
-                start = stop
+            self._answered(
+                gen, job, name, worker, sent, from_array(response.fitness, np.float64),
+                from_array(response.trial_success, np.uint8).reshape(n, trials) > 0,
+                from_array(response.trial_steps, np.uint32).reshape(-1, trials) if job.riders
+                else None, response.robot_steps, response.compute_time_s)
             return
         message = response.message if response is not None else 'no response'
         a, b = int(job.indices[0]), int(job.indices[-1])
@@ -532,6 +604,28 @@ class Dispatcher:
         if worker is not None:
             worker.excluded_until = time.monotonic() + self.request_timeout_s
         self._requeue(gen, job)
+
+    def _answered(self, gen, job, name, worker, sent, fitness, success, trial_steps,
+                  robot_steps, compute_s):
+        """File a worker's answer to job: fitness (n,), success and trial_steps (n, trials)."""
+        n = job.size()
+        self.compute_time_s += compute_s
+        self._design_s += 0.2 * (compute_s / n - self._design_s)
+        if worker is not None:
+            self._time_worker(worker, sent, n, compute_s)
+        self.helpers.add(name)
+        # The job's own designs come first. robot_steps counts the riders' too, which
+        # re-evaluate designs (a check's steps are never counted): the job's own are
+        # the sum of its trials' steps.
+        own = len(job.indices)
+        steps = robot_steps if not job.riders else int(
+            trial_steps[:own].sum(dtype=np.int64))
+        self._land(gen, job, name, fitness[:own], success[:own], steps)
+        start = own
+        for rider in job.riders:
+            stop = start + len(rider.indices)
+            self._land(gen, rider, name, fitness[start:stop], success[start:stop], 0)
+            start = stop
 
     def _land(self, gen, job, name, fitness, success, robot_steps):
         """File one job's part of an answer: accepted, a check, or a second answer."""
