@@ -95,6 +95,12 @@ def test_record_a_lockstep_session_and_replay_it(procs, ros_node, tmp_path):
     assert len(recorded) >= steps + 1
     assert [(p.pose.position.x, p.pose.position.y) for p in recorded[-(steps + 1):]] == \
         [(p.pose.position.x, p.pose.position.y) for p in paths[-1].poses]
+    # Stamped as the path's, and the start pose when the trial starts, not 8 s earlier when
+    # the simulator did (start_delay_s): a plot by stamp showed the start delay.
+    stamps = [p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in paths[-1].poses]
+    assert [p.header.stamp for p in recorded[-(steps + 1):]] == \
+        [p.header.stamp for p in paths[-1].poses]
+    assert stamps == sorted(stamps) and stamps[1] - stamps[0] < 1.0, stamps[:3]
     assert common >= steps
     from rosbags.rosbag2 import Reader
     with Reader(bag) as reader:

@@ -86,7 +86,11 @@ def test_the_coordinator_scoring_a_share_itself_gives_the_same_stats(procs, tmp_
     run = run_coordinator(procs, tmp_path, 'here', local_workers=1, evaluate_here=True,
                           min_workers=1, **SMALL)
     assert read_stats(run) == reference['small']
-    assert 'on 2 workers, against' in (tmp_path / 'here.log').read_text()
+    text = (tmp_path / 'here.log').read_text()
+    assert 'evaluate_here: this coordinator scores a share of every generation itself' in text
+    # Both answered in generation 0: the efficiency counts the seven after it.
+    assert 'over 7 generations (from generation 1, the first after all 2 workers had ' \
+        'answered) on 2 workers, against' in text, text
 
 
 def test_sigkill_of_a_worker_mid_run_changes_nothing(procs, tmp_path, reference):
@@ -377,7 +381,7 @@ def test_no_worker_at_all_checkpoints_and_exits(procs, tmp_path, min_workers):
         worker_group='lab_b', min_workers=min_workers, **SMALL))
     assert process.wait(timeout=30) == 3
     text = log_text(process)
-    assert 'workers ready' not in text, text
+    assert ' ready (waited for ' not in text, text
     assert "no EvaluateDesigns worker for 1 s in worker_group 'lab_b'" in text, text
     assert 'ros2 run servobot_sim worker --ros-args -p worker_group:=lab_b,' in text, text
     assert (tmp_path / 'runs' / 'alone' / 'checkpoint.npz').exists()

@@ -49,9 +49,9 @@ from servobot_ga.generation import evaluate_in_process
 from servobot_ga.run.loop import Evaluator, evolve, InProcess, RunTotals
 
 
-def arguments(description: str, argv: list[str] | None,
-              workers: int = 1) -> argparse.Namespace:
-    """Parse the options every dispatch benchmark shares."""
+def arguments(description: str, argv: list[str] | None, workers: int = 1,
+              evaluate_here: bool = False, slowdown: bool = False) -> argparse.Namespace:
+    """Parse a dispatch benchmark's options; --evaluate-here and --slowdown where asked."""
     parser = argparse.ArgumentParser(description=description,
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument('--environment', default='params/environments/central_mountain.yaml',
@@ -59,7 +59,9 @@ def arguments(description: str, argv: list[str] | None,
     parser.add_argument('--generations', type=integer(1), default=512, help='generations of a run')
     parser.add_argument('--population', type=integer(2), default=256, help='designs a generation')
     parser.add_argument('--workers', type=integer(1), default=workers,
-                        help='local worker processes started for the benchmark')
+                        help='local worker processes started for the benchmark' + (
+                            ' (with --evaluate-here: the workers, this process one of them)'
+                            if evaluate_here else ''))
     parser.add_argument('--seed', type=integer(0), default=1, help='the GA run\'s seed')
     parser.add_argument('--repeats', type=integer(1), default=3,
                         help='pairs of runs (over the workers, and the same run in this '
@@ -70,12 +72,15 @@ def arguments(description: str, argv: list[str] | None,
                         help='the Dispatcher\'s requests per worker and generation')
     parser.add_argument('--min-chunk-designs', type=integer(1), default=8,
                         help='the Dispatcher\'s smallest request, in designs')
-    parser.add_argument('--evaluate-here', action='store_true',
-                        help='the coordinator scores a share of each generation itself, as '
-                             'one of the --workers (the coordinator\'s evaluate_here)')
-    parser.add_argument('--slowdown', type=float, default=2.0,
-                        help='bench_unequal: how many times slower the slow worker is')
+    if evaluate_here:  # not bench_dispatch's: its in-process run is its one worker's yardstick
+        parser.add_argument('--evaluate-here', action='store_true',
+                            help='this process scores a share of each generation itself, as '
+                                 'one of the --workers (the coordinator\'s evaluate_here)')
+    if slowdown:
+        parser.add_argument('--slowdown', type=float, default=2.0,
+                            help='how many times slower the slow worker is')
     args = parse_arguments(parser, (argv or sys.argv)[1:])
+    args.evaluate_here = getattr(args, 'evaluate_here', False)
     if args.evaluate_here and args.workers < 2:
         parser.error('--evaluate-here makes this process one of --workers, so it needs '
                      '--workers 2 or more (one worker process at least)')
@@ -168,7 +173,8 @@ class DistributedRuns:
         g = args.generations
         self.requests = d.requests - requests
         self.cpu_s = sum(cpu)  # every process of the distributed run: coordinator and workers
-        print(f'CPU time per generation: coordinator {cpu[0] / g * 1e3:.1f} ms, workers '
+        share = ' (its share of the kernel included)' if args.evaluate_here else ''
+        print(f'CPU time per generation: coordinator{share} {cpu[0] / g * 1e3:.1f} ms, workers '
               f'{sum(cpu[1:]) / g * 1e3:.1f} ms; kernel in the workers '
               f'{(d.compute_time_s - compute_s) / g * 1e3:.1f} ms, in this process '
               f'{local.evaluator.compute_time_s / g * 1e3:.1f} ms; building and sending a '

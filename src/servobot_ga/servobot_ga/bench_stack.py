@@ -69,7 +69,8 @@ def _measure(args, argv, slowdowns=()):
 
 
 def main(argv: list[str] | None = None) -> None:
-    args = arguments(__doc__.splitlines()[1], argv, workers=os.cpu_count() or 1)
+    args = arguments(__doc__.splitlines()[1], argv, workers=os.cpu_count() or 1,
+                     evaluate_here=True)
     rates, same = _measure(args, argv)
     efficiency = median_pair([(rate / (args.workers * single),) for rate, single in rates])[0]
     print(f'stack_efficiency={efficiency:.3f}')
@@ -78,7 +79,7 @@ def main(argv: list[str] | None = None) -> None:
 
 def unequal_main(argv: list[str] | None = None) -> None:
     args = arguments('Benchmark: the whole stack with two workers, one of them slower '
-                     '(--slowdown).', argv, workers=2)
+                     '(--slowdown).', argv, workers=2, evaluate_here=True, slowdown=True)
     args.workers = 2
     slowdown = args.slowdown
     rates, same = _measure(args, argv, slowdowns=(slowdown,))

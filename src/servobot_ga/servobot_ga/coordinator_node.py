@@ -127,11 +127,17 @@ class Coordinator(Node):
                                                      self.p['no_worker_timeout_s'])
             if not found:  # none for no_worker_timeout_s: the first generation would wait
                 raise self.dispatcher.no_workers_error()  # as long again before it stops
-            log.info(f'{found} workers ready (waited for {self.p["min_workers"]})')
+            log.info(f'{found} worker{"s" if found != 1 else ""} ready (waited for '
+                     f'{self.p["min_workers"]})')
+        if self.p['evaluate_here']:
+            log.info('evaluate_here: this coordinator scores a share of every generation '
+                     'itself, so it does not wait for workers and never stops for lack of them')
         self.started = time.monotonic()
         self.last_progress = -math.inf
         self.first_generation, self.first_done = self.ga.generation, None
-        self.steady = RunTotals()  # the generations after this process's first
+        # The generations after the last one in which a worker answered for the first
+        # time: the efficiency's, as the ones before ran on fewer workers (or waited).
+        self.steady, self.steady_after, self.workers_seen = RunTotals(), None, 0
         totals = evolve(self.ga, self.scenarios, self.p['seed'], self.dispatcher,
                         self.max_fitness, self._after_generation)
         log.info(f'finished in {time.monotonic() - self.started:.1f} s; best design in '
@@ -145,19 +151,20 @@ class Coordinator(Node):
     def _log_efficiency(self, totals):
         # As bench_stack: robot-steps per second of generation time over workers x the
         # kernel's single-core rate, measured on the run's own kind of work (its last
-        # generation, scored again here once the workers are idle). The first generation
-        # of this process waits for the workers to start (seconds, against milliseconds
-        # of work) and is left out.
+        # generation, scored again here once the workers are idle). The generations up to
+        # the last one in which a worker answered for the first time ran on fewer workers
+        # or waited for them to start (seconds, against milliseconds of work): left out.
         if self.last_problem is None:
             return  # no generation run by this process
-        counted, what = self.steady, 'the first generation of this process, which waits ' \
-            'for the workers to start, left out'
+        workers = max(1, len(self.dispatcher.helpers))
+        every = f'all {workers} workers' if workers > 1 else 'the worker'
+        counted = self.steady
+        what = f'from generation {self.steady_after + 1}, the first after {every} had answered'
         if not counted.generations:
-            counted, what = totals, 'one generation only, worker start-up included'
+            counted, what = totals, 'every generation, the first one of each worker included'
         problem = self.last_problem
         with stop_raising():  # computed here, with no rcl call under way
             single = kernel_rate(problem.designs, problem.seeds, problem.scenario)
-        workers = max(1, len(self.dispatcher.helpers))
         # Every worker that answered counts for the whole run: one that left meanwhile
         # lowers the figure, so the line says how many were left.
         left = len(self.dispatcher.helpers & self.dispatcher.present())
@@ -166,7 +173,8 @@ class Coordinator(Node):
         self.get_logger().info(
             f'stack efficiency {rate / (workers * single):.2f}: '
             f'{rate / 1e6:.2f} M robot-steps/s of generation time over {counted.generations} '
-            f'generations ({what}) on {workers} worker{"s" if workers != 1 else ""}{at_end}, '
+            f'generation{"s" if counted.generations != 1 else ""} ({what}) on {workers} '
+            f'worker{"s" if workers != 1 else ""}{at_end}, '
             'against '
             f'{single / 1e6:.2f} M/s of the kernel on one core (the last generation scored '
             'again in this process, best of 3)')
@@ -186,6 +194,9 @@ class Coordinator(Node):
         if self.first_done is None:
             # The rate counts from the end of the first generation, which waits for workers.
             self.first_done, self.first_generation = now, generation
+        if len(self.dispatcher.helpers) > self.workers_seen:
+            self.workers_seen = len(self.dispatcher.helpers)
+            self.steady, self.steady_after = RunTotals(), record['generation']
         else:
             self.steady.add(record)
         if report:

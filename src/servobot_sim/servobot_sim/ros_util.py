@@ -67,7 +67,7 @@ def declare(node: Node, name: str, default: Any, description: str, lo: float | N
         return f'{_given_in(node, name)}node {node.get_fully_qualified_name()}: parameter {name!r}'
     if given is not None and given.type_ == Parameter.Type.NOT_SET:  # `-p name:=[]` and the like
         raise ValueError(f'{where()} has no value: it must be {_kind(default)}, like its '
-                         f'default {default!r}')
+                         f'default {_as_written(default)}')
     try:
         value = node.declare_parameter(name, default, descriptor).value
     except InvalidParameterValueException:
@@ -78,11 +78,16 @@ def declare(node: Node, name: str, default: Any, description: str, lo: float | N
         if type(error).__name__ in ('InvalidParameterTypeException',):
             value = given.value if given is not None else None
             raise ValueError(f'{where()} = {value!r}: must be {_kind(default)}, like its '
-                             f'default {default!r}') from None
+                             f'default {_as_written(default)}') from None
         raise
     if name.endswith(('_file', '_files')):
         _check_input_files(where, value)
     return value
+
+
+def _as_written(value: Any) -> str:
+    """Return a default as a params file or -p writes it (true, not Python's True)."""
+    return str(value).lower() if isinstance(value, bool) else repr(value)
 
 
 _KINDS = {bool: 'a boolean (true or false)', int: 'an integer', float: 'a number',

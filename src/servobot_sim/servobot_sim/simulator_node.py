@@ -183,8 +183,11 @@ class Simulator(Node):
         if self.robot.steps == 0:
             # The start pose went out once at start, before any subscriber could have
             # matched; again now, so that a recorder started before the trial's first step
-            # holds every pose of it, the start among them.
-            self.pose_pub.publish(self.path.poses[0])
+            # holds every pose of it, the start among them. Stamped now, as the path's
+            # first pose too: the trial starts here, not when the node started.
+            start = self.path.poses[0]
+            start.header.stamp = self.get_clock().now().to_msg()
+            self.pose_pub.publish(start)
         self.robot.step(gait)
         self.publish_state()
 

@@ -77,7 +77,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--parallel', type=integer(1), default=1,
                         help='coordinators running at once over one shared pool of workers '
                         '(default 1: one run at a time, each with its own local workers)')
-    parser.add_argument('--pool-workers', type=integer(0), default=os.cpu_count() or 1,
+    parser.add_argument('--pool-workers', type=integer(0),
                         help='workers the experiment starts for the shared pool (with '
                         '--parallel > 1 or --worker-group; default: one per core)')
     parser.add_argument('--worker-group', default='',
@@ -86,6 +86,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--report-only', action='store_true',
                         help='only regenerate the report from the recorded outputs')
     args = parse_arguments(parser, argv)
+    if args.pool_workers is not None and args.parallel == 1 and not args.worker_group:
+        parser.error('--pool-workers is the shared pool\'s, which runs only with --parallel N '
+                     '(N > 1) or --worker-group; with --parallel 1 each run starts its own '
+                     'local workers (local_workers in the params folder\'s evolve.yaml)')
+    if args.pool_workers is None:
+        args.pool_workers = os.cpu_count() or 1
     if args.parallel > 1 and not args.pool_workers and not args.worker_group:
         parser.error('--pool-workers 0 with --parallel: the pool is private to this command '
                      '(no --worker-group), so no worker could join it; give --worker-group '

@@ -80,14 +80,16 @@ PARAMETERS = (
     Parameter('local_workers', 2, 'Worker processes this coordinator starts and stops '
               'itself; 0 uses only workers already on the domain.', 0, 256),
     Parameter('evaluate_here', False, 'The coordinator scores a share of every generation '
-              'itself too, as one more worker (with local_workers = cores - 1 on its machine); '
-              'results do not depend on it.'),
+              'itself too, as one more worker: it then neither waits for workers nor stops '
+              'for lack of them (no_worker_timeout_s). Where all of its machine\'s cores '
+              'compute, set local_workers to one less than the cores. Results do not depend '
+              'on it.'),
     Parameter('min_workers', 0, 'Wait for this many workers before the first generation (at '
               'most no_worker_timeout_s); results do not depend on it.', 0, 100000),
     Parameter('request_timeout_s', 10.0, 'A request unanswered this long goes to another '
               'worker (s).', 0.1, 3600.0),
     Parameter('no_worker_timeout_s', 60.0, 'With no worker for this long, checkpoint and '
-              'exit (s).', 0.1, 86400.0),
+              'exit (s); never with evaluate_here.', 0.1, 86400.0),
     Parameter('batches_per_worker', 1, 'Requests per worker and generation: a worker\'s '
               'share (by its speed and latency, so that all answers are due at once) is cut '
               'into this many; every request costs both sides CPU beyond the kernel, so 1 '
