@@ -8,35 +8,28 @@ fitness and the fake workers' designs their first seed.
 """
 
 import collections
-import logging
-import types
 
 import numpy as np
 import pytest
 import rclpy
 from rclpy.context import Context
 
-from servobot_sim.evaluate_designs import client as client_module
 from servobot_sim.evaluate_designs.client import _Worker, Dispatcher, HERE
 from servobot_sim.model.evaluation import evaluate_designs
-from test_dispatch_requeue import Clock, Executor, first_seeds, problem, Service
+import test_dispatch_requeue as requeue
+from test_dispatch_requeue import Executor, first_seeds, problem, Service
 
 
-class Node:
+class Node(requeue.Node):
     """What the Dispatcher asks of its node here: a logger, and a context for its wake-up."""
 
     def __init__(self, context):
         self.context = context
 
-    def get_logger(self):
-        return logging.getLogger('test_dispatch_evaluate_here')
 
-
-@pytest.fixture
-def clock(monkeypatch):
-    clock = Clock()
-    monkeypatch.setattr(client_module, 'time', types.SimpleNamespace(monotonic=clock.monotonic))
-    return clock
+# test_dispatch_requeue's clock (a fixture imported under its own name would be shadowed
+# by each test's argument of that name).
+clock = pytest.fixture(requeue.clock.__wrapped__, name='clock')
 
 
 @pytest.fixture
