@@ -79,8 +79,8 @@ def arguments(description: str, argv: list[str] | None, workers: int = 1,
     if slowdown:
         parser.add_argument('--slowdown', type=float, default=2.0,
                             help='how many times slower the slow worker is')
+    parser.set_defaults(evaluate_here=False)  # for the benchmarks without the option
     args = parse_arguments(parser, (argv or sys.argv)[1:])
-    args.evaluate_here = getattr(args, 'evaluate_here', False)
     if args.evaluate_here and args.workers < 2:
         parser.error('--evaluate-here makes this process one of --workers, so it needs '
                      '--workers 2 or more (one worker process at least)')

@@ -462,7 +462,7 @@ class ResponseWaitSet:
     def __init__(self, context: Context):
         self.context = context
         self._wait_set: Any = None
-        self._size: tuple[int, bool] | None = None
+        self._shape: tuple[int, bool] | None = None  # (clients, a guard condition) it holds
 
     def wait(self, clients: Sequence[Any], timeout_s: float, wake: Any = None) -> int:
         """
@@ -470,12 +470,12 @@ class ResponseWaitSet:
 
         wake, a GuardCondition, also ends the wait when triggered (or triggered before).
         """
-        size = (len(clients), wake is not None)
-        if size != self._size:
+        shape = (len(clients), wake is not None)
+        if shape != self._shape:
             handle: Any = self.context.handle
             with handle:
-                self._wait_set = _rclpy.WaitSet(0, int(size[1]), 0, len(clients), 0, 0, handle)
-            self._size = size
+                self._wait_set = _rclpy.WaitSet(0, int(shape[1]), 0, len(clients), 0, 0, handle)
+            self._shape = shape
         with contextlib.ExitStack() as held:
             for client in clients:
                 held.enter_context(client.handle)

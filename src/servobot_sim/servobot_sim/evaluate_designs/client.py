@@ -265,18 +265,16 @@ class Dispatcher:
     def ready_workers(self) -> list[_Worker]:
         """Return the workers that can take a request now (the coordinator's share last)."""
         now = time.monotonic()
-        ready = [w for w in self.workers.values()
-                 if w.excluded_until <= now and w.client.service_is_ready()]
-        if self.here is not None and HERE not in self.banned:
-            ready.append(self.here)
-        return ready
+        return [w for w in self.workers.values()
+                if w.excluded_until <= now and w.client.service_is_ready()] + self._here()
 
     def present(self) -> set[str]:
         """Return the names of the workers in the run now: those on the graph, and HERE."""
-        names = set(self.workers)
-        if self.here is not None and HERE not in self.banned:
-            names.add(HERE)
-        return names
+        return set(self.workers) | {w.name for w in self._here()}
+
+    def _here(self) -> list[_Worker]:
+        """Return [this process's worker] when it takes a share (evaluate_here), else []."""
+        return [self.here] if self.here is not None and HERE not in self.banned else []
 
     def close(self) -> None:
         """Let this process's share end (milliseconds of kernel work): its thread stops."""
