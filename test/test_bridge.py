@@ -87,9 +87,21 @@ def start_emulator(procs, tmp_path, link, *options):
     return emulator
 
 
-def start_when_ready(emulator, controller, bridge):
-    """End the emulator's start delay once the controller and the bridge are up."""
-    wait_for(lambda: 'ready' in log_text(controller) and 'opened' in log_text(bridge), 60,
+def peers(bridge):
+    """The bridge's last 'peers:' line as (gait_command publishers, sensor_state subscribers)."""
+    lines = [line for line in log_text(bridge).splitlines() if 'peers: ' in line]
+    if not lines:
+        return 0, 0
+    found = re.search(r'peers: (\d+) publisher.* (\d+) subscriber', lines[-1])
+    return int(found[1]), int(found[2])
+
+
+def start_when_ready(emulator, controller, bridge, state_subscribers=1):
+    """End the emulator's start delay once the bridge has opened the line and sees the
+    controller (and any of the test's own subscriptions) on both topics: before that
+    the robot stands, and on a loaded machine discovery took seconds."""
+    wait_for(lambda: 'ready' in log_text(controller) and 'opened' in log_text(bridge)
+             and peers(bridge)[0] >= 1 and peers(bridge)[1] >= state_subscribers, 60,
              'the controller and the bridge')
     emulator.send_signal(signal.SIGUSR1)
 
@@ -190,7 +202,8 @@ def test_corrupted_bytes_never_reach_the_topics_or_the_robot(procs, ros_node, tm
     emulator = start_emulator(procs, tmp_path, link, '--corrupt-rate', '0.01',
                               '--corrupt-incoming-rate', '0.01', '--duration-s', '15',
                               '--seed', '9', '--start-delay-s', '120', '--time-scale', '0.1')
-    start_when_ready(emulator, start_controller(procs), start_bridge(procs, link))
+    # state_subscribers=2: the controller and this test's subscription.
+    start_when_ready(emulator, start_controller(procs), start_bridge(procs, link), 2)
     assert spin_until(ros_node, lambda: emulator.poll() is not None, 90)
     assert emulator.returncode == 0, log_text(emulator)
     spin_until(ros_node, lambda: False, 1.5)
@@ -257,6 +270,7 @@ def test_unplugging_stops_the_robot_and_the_bridge_resumes(procs, ros_node, tmp_
     # counters before the emulator's end, which is the next outage).
     last = [c for c in counters if c['port_open'] == 'True'][-1]
     assert int(last['reconnections']) == 1, last
+    assert last['command_publishers'] == '1' and last['state_subscribers'] == '1', last
     failed = int(last['open_attempts']) - 2  # the first opening and the reconnection
     assert 2 <= failed <= 6, last
 

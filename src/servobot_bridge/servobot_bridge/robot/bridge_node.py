@@ -124,6 +124,7 @@ class Bridge(Node):
                        'answers_sent': 0, 'commands_rejected': 0, 'open_attempts': 0,
                        'reconnections': 0}
         self.last_gait = STOP_GAIT
+        self.peers = None  # (GaitCommand publishers, SensorState subscribers) last logged
         self.last_valid_s = None
         self.port_open = False
         self.running = True
@@ -274,13 +275,29 @@ class Bridge(Node):
         status.level = DiagnosticStatus.OK if up else DiagnosticStatus.ERROR
         status.message = 'link up' if up else ('link down: port closed' if not self.port_open
                                                else 'link down: no valid frame')
+        peers = self.log_peers()
         values = dict(self.counts, port_open=self.port_open,
-                      last_gait='stop' if self.last_gait == STOP_GAIT else self.last_gait)
+                      last_gait='stop' if self.last_gait == STOP_GAIT else self.last_gait,
+                      command_publishers=peers[0], state_subscribers=peers[1])
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [status]
         self.diag_pub.publish(array)
+
+    def log_peers(self) -> tuple[int, int]:
+        """Log when the nodes at the other end of the topics come or go; return their counts.
+
+        Without a controller the robot stands (the watchdog sends the stop gait), which on
+        the robot looks like a fault of the link; this line says which end is missing.
+        """
+        peers = (self.count_publishers('gait_command'), self.state_pub.get_subscription_count())
+        if peers != self.peers:
+            self.peers = peers
+            self.get_logger().info(
+                f'peers: {peers[0]} publisher(s) of gait_command, {peers[1]} subscriber(s) of '
+                'sensor_state' + ('' if all(peers) else ' (no controller: the robot stands)'))
+        return peers
 
     def destroy_node(self) -> None:
         self.running = False
