@@ -220,7 +220,7 @@ def assert_interrupt_checkpoint(coordinator, run):
     import numpy as np
     text = log_text(coordinator)
     assert 'resume with resume:=true' in text
-    generation = int(text.split('checkpoint of generation ')[1].split()[0])
+    generation = int(text.split('checkpoint after ')[1].split()[0])
     with np.load(run / 'checkpoint.npz') as checkpoint:
         assert int(checkpoint['generation']) == generation > 0
     assert generation % INTERRUPT['checkpoint_every'] != 0  # not a periodic checkpoint

@@ -8,7 +8,8 @@ import pytest
 
 from harness import ROOT
 
-DOCUMENTS = ('README.md', 'docs/results.md', 'docs/sensitivity.md', 'docs/family.md')
+DOCUMENTS = ('README.md', 'docs/results.md', 'docs/sensitivity.md', 'docs/family.md',
+             'docs/benchmark-log.md')
 LINK = re.compile(r'!?\[[^\]]*\]\(([^)\s]+)\)')  # [text](target) and ![alt](target)
 
 

@@ -293,6 +293,12 @@ class Coordinator(Node):
             self.local_workers = None
 
 
+def done(node: Coordinator) -> str:
+    """The generations done, for a message: the GA's counter is also the next one's index."""
+    count = node.ga.generation
+    return f'{count} generation{"" if count == 1 else "s"}'
+
+
 def interrupted(node: Coordinator | None) -> int:
     """
     Checkpoint after Ctrl-C or SIGTERM and say how to resume; return the exit code.
@@ -303,7 +309,7 @@ def interrupted(node: Coordinator | None) -> int:
     if node is not None:
         node.checkpoint()
         hint = os.environ.get('SERVOBOT_RESUME_HINT') or 'resume with resume:=true'
-        print(f'interrupted: checkpoint of generation {node.ga.generation} in '
+        print(f'interrupted: checkpoint after {done(node)} in '
               f'{node.folder.checkpoint}; {hint}', file=sys.stderr)
     return 0  # a stop the user asked for, with nothing lost, is a clean exit
 
@@ -324,7 +330,7 @@ def main(args: list[str] | None = None) -> None:
     except NoWorkersError as error:
         assert node is not None  # raised by node.run()
         node.checkpoint()
-        print(f'error: {error}; checkpoint of generation {node.ga.generation} in '
+        print(f'error: {error}; checkpoint after {done(node)} in '
               f'{node.folder.checkpoint}', file=sys.stderr)
         code = 3
     except ValueError as error:
