@@ -288,15 +288,16 @@ class Bridge(Node):
     def log_peers(self) -> tuple[int, int]:
         """Log when the nodes at the other end of the topics come or go; return their counts.
 
-        Without a controller the robot stands (the watchdog sends the stop gait), which on
-        the robot looks like a fault of the link; this line says which end is missing.
+        With no node publishing gait_command the robot stands (the watchdog sends the stop
+        gait), which on the robot looks like a fault of the link; this line tells them apart.
         """
         peers = (self.count_publishers('gait_command'), self.state_pub.get_subscription_count())
         if peers != self.peers:
             self.peers = peers
             self.get_logger().info(
                 f'peers: {peers[0]} publisher(s) of gait_command, {peers[1]} subscriber(s) of '
-                'sensor_state' + ('' if all(peers) else ' (no controller: the robot stands)'))
+                'sensor_state' + (' (none sends gait commands: the robot stands)'
+                                  if peers[0] == 0 else ''))
         return peers
 
     def destroy_node(self) -> None:
