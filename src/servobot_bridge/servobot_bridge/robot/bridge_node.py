@@ -286,7 +286,8 @@ class Bridge(Node):
         self.diag_pub.publish(array)
 
     def log_peers(self) -> tuple[int, int]:
-        """Log when the nodes at the other end of the topics come or go; return their counts.
+        """
+        Log when the nodes at the other end of the topics come or go; return their counts.
 
         With no node publishing gait_command the robot stands (the watchdog sends the stop
         gait), which on the robot looks like a fault of the link; this line tells them apart.
