@@ -36,26 +36,43 @@ def readme_rehearsal():
     return [shlex.split(line) for line in lines if line and not line.startswith('#')]
 
 
-def test_the_readmes_rehearsal_reaches_the_target(procs):
+def test_the_readmes_rehearsal_reaches_the_target(procs, ros_node):
     """The README's three commands, verbatim: every bridge parameter at its default."""
+    from diagnostic_msgs.msg import DiagnosticArray
     commands = readme_rehearsal()
     assert [c[0].rsplit('/', 1)[1] for c in commands] == ['bs2_emulator', 'bridge', 'controller']
+    levels = []
+    ros_node.create_subscription(DiagnosticArray, '/diagnostics',
+                                 lambda m: levels.append(m.status[0].message),
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     # The README's link path is one for the whole machine: one such test at a time.
     with open('/tmp/servobot_tty.lock', 'w') as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         emulator = procs.start('emulator', commands[0])
         wait_for(lambda: 'line ready' in log_text(emulator), 60, "the emulator's line")
+        # A second emulator on the same path is refused, and leaves the first one's line.
+        second = procs.start('second_emulator', commands[0])
+        assert second.wait(timeout=60) == 2, log_text(second)
+        assert 'another emulator is using it' in log_text(second), log_text(second)
         bridge = procs.start('bridge', commands[1])
         controller = procs.start('controller', commands[2])
         # ~34 steps of ~1.3 s each, the BS2 program's own time
-        wait_for(lambda: 'reached the target' in log_text(emulator)
-                 or emulator.poll() is not None, 150, 'the robot to reach the target')
+        assert spin_until(ros_node, lambda: 'reached the target' in log_text(emulator)
+                          or emulator.poll() is not None, 150), 'the robot reached no target'
+        walked_log = log_text(bridge)  # before the emulator's end takes the line down
         emulator.send_signal(signal.SIGINT)
         assert emulator.wait(timeout=20) == 0, log_text(emulator)
     stats = json.loads(log_text(emulator).strip().splitlines()[-1])
     assert stats['reached'], stats
     assert stats['gait_frames_rejected'] == 0, stats
     assert bridge.poll() is None and controller.poll() is None
+    # While the robot walked, the link was up: the default link_timeout_s is longer than a
+    # walking cycle (1.2-1.4 s), in the diagnostics and in the bridge's log.
+    assert 'link up' in levels, levels
+    walking = levels[levels.index('link up'):]
+    assert len(walking) >= 40 and all(m == 'link up' for m in walking), walking
+    assert 'link up: valid frames from /tmp/servobot_tty' in walked_log
+    assert 'link down' not in walked_log, walked_log
     # The simulator, from the same seed (the emulator's default, 0), takes the same path.
     from servobot_sim.model.design import load_design
     from servobot_sim.model.evaluation import evaluate_designs, load_scenario
@@ -275,12 +292,42 @@ def test_unplugging_stops_the_robot_and_the_bridge_resumes(procs, ros_node, tmp_
     assert 2 <= failed <= 6, last
 
 
+def test_the_bridge_log_says_what_is_missing(procs, tmp_path):
+    """A silent line, no controller, a controller that dies: each is a line of the log."""
+    link = tmp_path / 'tty'
+    # --start-delay-s: the robot sends nothing until SIGUSR1 (switched off, as it were).
+    emulator = start_emulator(procs, tmp_path, link, '--start-delay-s', '120')
+    bridge = start_bridge(procs, link)  # link_timeout_s and watchdog_s at their defaults
+    wait_for(lambda: 'is the robot on' in log_text(bridge), 30, 'the silent line to be logged')
+    text = log_text(bridge)
+    assert f'link down: no valid frame from {link} for 3.0 s' in text, text
+    assert 'none sends gait commands: the robot stands' in text, text
+    controller = start_controller(procs)
+    wait_for(lambda: peers(bridge)[0] == 1, 30, 'the bridge to see the controller')
+    emulator.send_signal(signal.SIGUSR1)
+    wait_for(lambda: 'link up: valid frames from' in log_text(bridge), 30, 'the link')
+    wait_for(lambda: '"walking": true' in (tmp_path / 'events.jsonl').read_text(), 30,
+             'a step')
+    controller.send_signal(signal.SIGKILL)  # gone without a word: DDS notices much later
+    wait_for(lambda: 'no GaitCommand for' in log_text(bridge), 10, 'the watchdog to be logged')
+    assert 'the robot stands until commands come again' in log_text(bridge)
+    assert bridge.poll() is None
+
+
 def test_clear_errors(procs, tmp_path):
     missing = procs.start('missing', [executable('servobot_bridge', 'bridge'), '--ros-args',
                                       '-p', f'port:={tmp_path}/no_such_tty',
                                       '-p', f'design_file:={DESIGN}'])
     assert missing.wait(timeout=30) == 2
     assert f'{tmp_path}/no_such_tty' in log_text(missing)
+    assert 'no such port (set wait_for_port:=true' in log_text(missing)
+    for not_a_port in ('/dev/null', str(tmp_path)):  # a device that is no tty; a folder
+        process = procs.start('not_a_port', [executable('servobot_bridge', 'bridge'),
+                                             '--ros-args', '-p', f'port:={not_a_port}',
+                                             '-p', f'design_file:={DESIGN}'])
+        assert process.wait(timeout=30) == 2
+        assert f"'port' = '{not_a_port}': cannot open it: not a serial port" in \
+            log_text(process), log_text(process)
 
     bad_design = tmp_path / 'design.yaml'
     bad_design.write_text(DESIGN.read_text().replace('rule_gait: 10', 'rule_gait: 22', 1))

@@ -219,7 +219,7 @@ def assert_interrupt_checkpoint(coordinator, run):
     """The checkpoint holds the generation the interruption message names."""
     import numpy as np
     text = log_text(coordinator)
-    assert 'resume with resume:=true' in text
+    assert 'to resume, run the same command with -p resume:=true added' in text
     generation = int(text.split('checkpoint after ')[1].split()[0])
     with np.load(run / 'checkpoint.npz') as checkpoint:
         assert int(checkpoint['generation']) == generation > 0

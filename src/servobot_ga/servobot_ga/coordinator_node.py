@@ -91,7 +91,13 @@ class Coordinator(Node):
                                   'generations; give at least as many (more extends it)')
             self.folder.write_stats(self.ga.logbook)
             self.get_logger().info(f'resumed {self.folder.path} at generation '
-                                   f'{self.ga.generation}')
+                                   f'{self.ga.generation} of {p["generations"]}')
+            started_for = self.folder.resumed_params.get('generations')
+            if started_for is not None and started_for != p['generations']:
+                # Allowed (it extends a run), but a resume that forgot its -p generations
+                # would otherwise go on to the default without a word.
+                self.get_logger().warning(f'the run had generations {started_for}; it goes '
+                                          f'on to {p["generations"]}')
         else:
             self.checkpoint()  # generation 0: a run killed before its first one can resume
         self.stats_pub = self.create_publisher(GenerationStats, 'generation_stats', LATCHED)
@@ -294,7 +300,7 @@ class Coordinator(Node):
 
 
 def done(node: Coordinator) -> str:
-    """The generations done, for a message: the GA's counter is also the next one's index."""
+    """Count the generations done, for a message (the GA's counter, the next one's index)."""
     count = node.ga.generation
     return f'{count} generation{"" if count == 1 else "s"}'
 
@@ -308,7 +314,8 @@ def interrupted(node: Coordinator | None) -> int:
     """
     if node is not None:
         node.checkpoint()
-        hint = os.environ.get('SERVOBOT_RESUME_HINT') or 'resume with resume:=true'
+        hint = os.environ.get('SERVOBOT_RESUME_HINT') or \
+            'to resume, run the same command with -p resume:=true added'
         print(f'interrupted: checkpoint after {done(node)} in '
               f'{node.folder.checkpoint}; {hint}', file=sys.stderr)
     return 0  # a stop the user asked for, with nothing lost, is a clean exit

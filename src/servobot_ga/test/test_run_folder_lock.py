@@ -43,6 +43,20 @@ def test_resume_needs_a_checkpoint_and_the_same_parameters(tmp_path):
     resumed.create(True, dict(PARAMS, resume=True, generations=20))
     assert resumed.load_checkpoint()['generation'] == 0
     assert yaml.safe_load(resumed.params.read_text()) == dict(PARAMS, generations=20)
+    # What the run was started with, for the coordinator to say a resume extends it.
+    assert resumed.resumed_params['generations'] == PARAMS['generations'] != 20
+
+
+def test_a_refused_resume_of_a_run_that_is_not_there_leaves_no_folder(tmp_path):
+    with pytest.raises(ConfigError, match='no checkpoint to resume from'):
+        RunFolder(tmp_path / 'misspelt').create(True, dict(PARAMS, resume=True))
+    assert not (tmp_path / 'misspelt').exists()
+    # A folder that was there before is left as it was.
+    (tmp_path / 'other').mkdir()
+    (tmp_path / 'other' / 'notes.txt').write_text('mine')
+    with pytest.raises(ConfigError, match='no checkpoint to resume from'):
+        RunFolder(tmp_path / 'other').create(True, dict(PARAMS, resume=True))
+    assert (tmp_path / 'other' / 'notes.txt').read_text() == 'mine'
 
 
 def test_a_second_owner_is_refused_and_told_the_holder(tmp_path):

@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 import os
 import select
+import stat
 import threading
 import time
 
@@ -60,6 +61,26 @@ def open_port(port: str, baud: int) -> serial.Serial:
     return link
 
 
+def port_problem(port: str, error: Exception) -> str:
+    """Say why a port did not open, in the user's terms, and what to do about it."""
+    if not os.path.exists(port):
+        return 'no such port'
+    if not stat.S_ISCHR(os.stat(port).st_mode):  # a folder, a plain file
+        return 'not a serial port'
+    if not os.access(port, os.R_OK | os.W_OK):
+        return 'permission denied (on Linux, join the dialout group and log in again)'
+    try:
+        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    except OSError:
+        return str(error)
+    try:
+        if not os.isatty(fd):
+            return 'not a serial port'
+    finally:
+        os.close(fd)
+    return str(error)
+
+
 # The standard rates of the BS2's SERIN and SEROUT (baud modes of the PBASIC manual).
 BS2_BAUDS = (300, 600, 1200, 2400, 4800, 9600, 19200, 38400)
 
@@ -69,6 +90,7 @@ class Bridge(Node):
 
     def __init__(self):
         super().__init__('bridge')
+        node = f'node {self.get_fully_qualified_name()}'  # as the parameter errors name it
         self.port = declare(self, 'port', '/dev/ttyUSB0', 'Serial port of the BS2.',
                             read_only=True)
         self.baud = declare(self, 'baud', 9600, 'Baud rate (8N1): one the BS2\'s SERIN and '
@@ -76,7 +98,7 @@ class Bridge(Node):
                             'program (firmware/servobot.bs2) uses 9600.', lo=300, hi=38400,
                             read_only=True)
         if self.baud not in BS2_BAUDS:
-            raise ValueError(f'node bridge: parameter \'baud\' = {self.baud}: not a rate '
+            raise ValueError(f'{node}: parameter \'baud\' = {self.baud}: not a rate '
                              f'the BS2 supports ({", ".join(map(str, BS2_BAUDS))})')
         design_file = declare(self, 'design_file', 'params/designs/example_design.yaml',
                               'Design YAML fitted on the robot (validated_design.yaml).')
@@ -95,8 +117,10 @@ class Bridge(Node):
                               lo=0.002, hi=1.0)
         self.reconnect_period_s = declare(self, 'reconnect_period_s', 0.5, 'Retry a lost port '
                                           'this often (s).', lo=0.01, hi=60.0)
-        self.link_timeout_s = declare(self, 'link_timeout_s', 1.0, 'No valid frame for this '
-                                      'long: the link is reported down (s).', lo=0.01,
+        self.link_timeout_s = declare(self, 'link_timeout_s', 3.0, 'No valid frame for this '
+                                      'long: the link is reported (and logged) down; above '
+                                      'the slowest cycle, about 1.6 s walking with every '
+                                      'light sensor dark (docs/protocol.md) (s).', lo=0.01,
                                       hi=60.0)
         diagnostics_s = declare(self, 'diagnostics_period_s', 0.5, 'Diagnostics period (s).',
                                 lo=0.01, hi=60.0)
@@ -107,7 +131,7 @@ class Bridge(Node):
             self.logic = BridgeLogic(load_design(resolve(design_file)),
                                      load_calibration(resolve(calibration_file)), watchdog_s)
         except ConfigError as error:
-            raise ValueError(f'node bridge: {error}') from None
+            raise ValueError(f'{node}: {error}') from None
         self.parser = SensorFrameParser(burst_gap_s)
         self.state_pub = self.create_publisher(SensorState, 'sensor_state',
                                                qos_profile_sensor_data)
@@ -125,6 +149,9 @@ class Bridge(Node):
                        'reconnections': 0}
         self.last_gait = STOP_GAIT
         self.peers = None  # (GaitCommand publishers, SensorState subscribers) last logged
+        self.link_logged_up = None  # the link state last logged (None: none yet)
+        self.opened_s = None
+        self.commands_stale = False  # the watchdog is sending the stop gait
         self.last_valid_s = None
         self.port_open = False
         self.running = True
@@ -135,8 +162,10 @@ class Bridge(Node):
             try:
                 link = self.open()
             except (serial.SerialException, OSError) as error:
-                raise ValueError(f'node bridge: cannot open port {self.port!r}: {error} (set '
-                                 'wait_for_port:=true to wait for it)') from None
+                hint = '' if os.path.exists(self.port) else \
+                    ' (set wait_for_port:=true to wait for it)'
+                raise ValueError(f'{node}: parameter \'port\' = {self.port!r}: cannot '
+                                 f'open it: {port_problem(self.port, error)}{hint}') from None
         self.create_timer(diagnostics_s, self.publish_diagnostics)
         self.thread = threading.Thread(target=self.serial_loop, args=(link,), daemon=True)
         self.thread.start()
@@ -156,6 +185,7 @@ class Bridge(Node):
         link = open_port(self.port, self.baud)
         self.parser.reset()
         self.port_open = True
+        self.opened_s = time.monotonic()
         self.get_logger().info(f'opened {self.port} at {self.baud} baud '
                                f'(protocol {PROTOCOL_VERSION})')
         return link
@@ -172,8 +202,9 @@ class Bridge(Node):
                     failing = False
                 except (serial.SerialException, OSError) as error:
                     if not failing:
-                        self.get_logger().error(f'cannot open {self.port}: {error}; '
-                                                f'retrying every {self.reconnect_period_s} s')
+                        self.get_logger().error(f'cannot open {self.port}: '
+                                                f'{port_problem(self.port, error)}; retrying '
+                                                f'every {self.reconnect_period_s} s')
                         failing = True
                     self.port_open = False
                     self.wait_readable([], self.reconnect_period_s)
@@ -260,10 +291,45 @@ class Bridge(Node):
         if now < answer_by and (command is None or command.step != step):
             return
         gait = self.logic.gait_to_send(command, now)
+        if command is not None:  # no command at all is the peers line's to say
+            self.log_watchdog(gait == STOP_GAIT and command.gait != STOP_GAIT, command, now)
         link.write(encode_gait_frame(GaitFrame(frame.seq, gait)))
         self.pending = None
         self.counts['answers_sent'] += 1
         self.last_gait = gait
+
+    def log_watchdog(self, stale: bool, command: Command, now: float) -> None:
+        """Log when the watchdog starts and stops standing the robot for want of commands."""
+        if stale and not self.commands_stale:
+            self.get_logger().warning(
+                f'no GaitCommand for {now - command.received_s:.1f} s (watchdog_s '
+                f'{self.logic.watchdog_s} s): the robot stands until commands come again')
+        elif not stale and self.commands_stale:
+            self.get_logger().info('GaitCommands again: the robot walks')
+        self.commands_stale = stale
+
+    def log_link(self, up: bool, message: str, now: float) -> None:
+        """
+        Log the link going up or down.
+
+        A link that never came up is logged once link_timeout_s has passed since the
+        port opened: the robot off, the wrong port, the wrong baud.
+        """
+        if up == self.link_logged_up:
+            return
+        if up:
+            self.get_logger().info(f'link up: valid frames from {self.port}')
+        elif self.link_logged_up or (self.port_open and self.link_logged_up is None
+                                     and now - self.opened_s > self.link_timeout_s):
+            self.get_logger().warning(
+                f'{message} from {self.port} for {self.link_timeout_s} s' if self.port_open
+                else message)
+            if self.link_logged_up is None:
+                self.get_logger().warning('is the robot on, its program running, and is '
+                                          f'{self.port} its cable at {self.baud} baud?')
+        else:
+            return  # starting: the robot's first frame may be on its way
+        self.link_logged_up = up
 
     def publish_diagnostics(self) -> None:
         now = time.monotonic()
@@ -275,6 +341,7 @@ class Bridge(Node):
         status.level = DiagnosticStatus.OK if up else DiagnosticStatus.ERROR
         status.message = 'link up' if up else ('link down: port closed' if not self.port_open
                                                else 'link down: no valid frame')
+        self.log_link(up, status.message, now)
         peers = self.log_peers()
         values = dict(self.counts, port_open=self.port_open,
                       last_gait='stop' if self.last_gait == STOP_GAIT else self.last_gait,

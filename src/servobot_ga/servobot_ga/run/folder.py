@@ -52,6 +52,7 @@ class RunFolder:
         self.plot = self.path / 'fitness.png'
         self.lock = self.path / 'run.lock'
         self._lock_handle = None
+        self.resumed_params: dict[str, Any] = {}  # params.yaml of the run resumed, if any
 
     def create(self, resume: bool, params: Mapping[str, Any]) -> None:
         """
@@ -60,17 +61,33 @@ class RunFolder:
         Raises ConfigError when refused: the folder is another coordinator's, or
         exists (without resume), or cannot be resumed, or cannot be created.
         """
+        new = not self.path.exists()
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             self._acquire_lock()
             self._check_or_start(resume, params)
         except OSError as error:
-            self.release()
+            self._give_up(new)
             raise ConfigError('coordinator parameters', 'output_dir', str(self.path.parent),
                               f'cannot hold the run folder ({error.strerror})') from None
         except ConfigError:
-            self.release()
+            self._give_up(new)
             raise
+
+    def _give_up(self, new: bool) -> None:
+        """
+        Release the folder, and remove it if this refused start created it.
+
+        A resume under a mistyped run name would otherwise leave an empty folder.
+        """
+        held = self._lock_handle is not None
+        self.release()
+        if new and held:
+            try:
+                self.lock.unlink()
+                self.path.rmdir()
+            except OSError:
+                pass
 
     def _acquire_lock(self):
         if self._lock_handle is not None:  # this owner holds it already
@@ -102,6 +119,7 @@ class RunFolder:
                 raise ConfigError('coordinator parameters', 'resume', True,
                                   f'no checkpoint to resume from at {self.checkpoint}')
             saved = yaml.safe_load(self.params.read_text()) if self.params.exists() else {}
+            self.resumed_params = dict(saved)
             changed = {k: (saved.get(k), v) for k, v in params.items()
                        if k not in RESUMABLE and saved.get(k) != v}
             if changed:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable, Sequence
+import fcntl
 import json
 import os
 import pathlib
@@ -60,6 +61,10 @@ DISTANCE_PRECISION_CM = 1e-4
 FAR_CM = 2000.0
 
 
+class LinkInUse(Exception):
+    """Another running emulator holds the link path."""
+
+
 class Line:
     """
     A pseudo-terminal behind a stable symlink, timed like a 9600-baud wire.
@@ -79,6 +84,24 @@ class Line:
         self.wire = []  # (start_s, byte) not yet taken by the program
         self.line_free_s = 0.0
         self.lost = 0
+
+    def claim(self) -> None:
+        """
+        Hold the link's path for this emulator, or raise LinkInUse.
+
+        A second emulator on the same path would move the link to its own line and
+        remove it when it stops, leaving the first one talking to no host. The lock
+        file is held while this process lives, so a link left by a killed emulator is
+        not mistaken for a live one.
+        """
+        self._owner = open(self.link.with_name(self.link.name + '.owner'), 'a+')
+        try:
+            fcntl.flock(self._owner, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._owner.close()
+            target = os.readlink(self.link) if self.link.is_symlink() else 'no line now'
+            raise LinkInUse(f'--link {self.link}: another emulator is using it ({target}); '
+                            'stop it, or give this one another path') from None
 
     def plug(self) -> None:
         self.master, self.slave = pty.openpty()
@@ -248,6 +271,7 @@ class Emulator:
                            load_calibration(resolve(args.light_calibration)), args.seed,
                            start_pose)
         self.line = Line(args.link)
+        self.line.claim()
         self.events = open(args.events, 'w') if args.events else None
         self.tracker = TrialTracker(args.trials_csv) if args.trials_csv else None
         self.seq = 0
@@ -461,7 +485,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     try:
         emulator = Emulator(args)
-    except (ConfigError, StartPoseError) as error:
+    except (ConfigError, StartPoseError, LinkInUse) as error:
         cli_error(error)
     except OSError as error:  # --events or --trials-csv
         cli_error(f'{error.filename}: cannot be created ({error.strerror})')
