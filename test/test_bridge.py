@@ -302,6 +302,10 @@ def test_the_bridge_log_says_what_is_missing(procs, tmp_path):
     text = log_text(bridge)
     assert f'link down: no valid frame from {link} for 3.0 s' in text, text
     assert 'none sends gait commands: the robot stands' in text, text
+    # A second bridge on the same port is refused: it would take the robot's frames away.
+    second = start_bridge(procs, link)
+    assert second.wait(timeout=30) == 2, log_text(second)
+    assert 'cannot open it: another process holds it' in log_text(second), log_text(second)
     controller = start_controller(procs)
     wait_for(lambda: peers(bridge)[0] == 1, 30, 'the bridge to see the controller')
     emulator.send_signal(signal.SIGUSR1)
@@ -344,6 +348,16 @@ def test_clear_errors(procs, tmp_path):
                                           '-p', f'design_file:={DESIGN}'])
     assert process.wait(timeout=30) == 2
     assert 'infrared.reading[2]' in log_text(process) and 'monotonic' in log_text(process)
+
+    # The emulator replaces and then removes its link: never over a file that is there.
+    precious = tmp_path / 'precious'
+    precious.write_text('mine')
+    process = procs.start('emulator_on_a_file', [
+        executable('servobot_bridge', 'bs2_emulator'), '--link', str(precious),
+        '--design', str(DESIGN)])
+    assert process.wait(timeout=30) == 2
+    assert 'something other than an emulator' in log_text(process), log_text(process)
+    assert precious.read_text() == 'mine'
 
     process = procs.start('emulator', [executable('servobot_bridge', 'bs2_emulator'),
                                        '--link', str(tmp_path / 'tty'), '--design', str(DESIGN),

@@ -98,6 +98,9 @@ class Coordinator(Node):
                 # would otherwise go on to the default without a word.
                 self.get_logger().warning(f'the run had generations {started_for}; it goes '
                                           f'on to {p["generations"]}')
+            if self.ga.done:
+                self.get_logger().info('the run has done all its generations: only its '
+                                       'validation runs again')
         else:
             self.checkpoint()  # generation 0: a run killed before its first one can resume
         self.stats_pub = self.create_publisher(GenerationStats, 'generation_stats', LATCHED)

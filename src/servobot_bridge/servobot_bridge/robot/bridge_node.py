@@ -21,6 +21,7 @@ resets on DTR.
 from __future__ import annotations
 
 from collections.abc import Sequence
+import fcntl
 import os
 import select
 import stat
@@ -44,7 +45,7 @@ from servobot_bridge.robot.protocol import (encode_gait_frame, GaitFrame, PROTOC
 
 
 def open_port(port: str, baud: int) -> serial.Serial:
-    """Open the serial port non-blocking, with DTR low (no BS2 reset) and no flow control."""
+    """Open the serial port non-blocking, alone, with DTR low (no BS2 reset), no flow control."""
     link = serial.Serial()
     link.port = port
     link.baudrate = baud
@@ -56,6 +57,7 @@ def open_port(port: str, baud: int) -> serial.Serial:
     link.dsrdtr = False
     link.xonxoff = False
     link.dtr = False  # applied when the port opens: the BS2 is not reset
+    link.exclusive = True  # flock: a second bridge on this port is refused, not let fight
     link.open()
     link.reset_input_buffer()  # bytes from before we listened answer nothing
     return link
@@ -76,6 +78,11 @@ def port_problem(port: str, error: Exception) -> str:
     try:
         if not os.isatty(fd):
             return 'not a serial port'
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        except BlockingIOError:
+            return 'another process holds it (a second bridge?)'
     finally:
         os.close(fd)
     return str(error)
@@ -149,6 +156,7 @@ class Bridge(Node):
                        'reconnections': 0}
         self.last_gait = STOP_GAIT
         self.peers = None  # (GaitCommand publishers, SensorState subscribers) last logged
+        self.peers_seen = None  # the same, at the last diagnostics tick
         self.link_logged_up = None  # the link state last logged (None: none yet)
         self.opened_s = None
         self.commands_stale = False  # the watchdog is sending the stop gait
@@ -202,9 +210,10 @@ class Bridge(Node):
                     failing = False
                 except (serial.SerialException, OSError) as error:
                     if not failing:
-                        self.get_logger().error(f'cannot open {self.port}: '
-                                                f'{port_problem(self.port, error)}; retrying '
-                                                f'every {self.reconnect_period_s} s')
+                        # A warning: the wait may be the one wait_for_port asked for.
+                        self.get_logger().warning(f'cannot open {self.port}: '
+                                                  f'{port_problem(self.port, error)}; retrying '
+                                                  f'every {self.reconnect_period_s} s')
                         failing = True
                     self.port_open = False
                     self.wait_readable([], self.reconnect_period_s)
@@ -302,7 +311,8 @@ class Bridge(Node):
         """Log when the watchdog starts and stops standing the robot for want of commands."""
         if stale and not self.commands_stale:
             self.get_logger().warning(
-                f'no GaitCommand for {now - command.received_s:.1f} s (watchdog_s '
+                'no GaitCommand for this frame, the latest '
+                f'{now - command.received_s:.1f} s old (over watchdog_s '
                 f'{self.logic.watchdog_s} s): the robot stands until commands come again')
         elif not stale and self.commands_stale:
             self.get_logger().info('GaitCommands again: the robot walks')
@@ -360,7 +370,9 @@ class Bridge(Node):
         gait), which on the robot looks like a fault of the link; this line tells them apart.
         """
         peers = (self.count_publishers('gait_command'), self.state_pub.get_subscription_count())
-        if peers != self.peers:
+        seen, self.peers_seen = self.peers_seen, peers
+        # Logged once two ticks agree: discovery finds a new node's two ends apart.
+        if peers != self.peers and peers == seen:
             self.peers = peers
             self.get_logger().info(
                 f'peers: {peers[0]} publisher(s) of gait_command, {peers[1]} subscriber(s) of '

@@ -62,7 +62,7 @@ FAR_CM = 2000.0
 
 
 class LinkInUse(Exception):
-    """Another running emulator holds the link path."""
+    """The link path is another running emulator's, or something other than a link."""
 
 
 class Line:
@@ -102,6 +102,12 @@ class Line:
             target = os.readlink(self.link) if self.link.is_symlink() else 'no line now'
             raise LinkInUse(f'--link {self.link}: another emulator is using it ({target}); '
                             'stop it, or give this one another path') from None
+        if self.link.exists() and not self.link.is_symlink():
+            # plug() replaces the path and unplug() removes it: never a file or a device.
+            self._owner.close()
+            raise LinkInUse(f'--link {self.link}: something other than an emulator\'s link is '
+                            'there (a file, a device, a folder); '
+                            'give a path that does not exist')
 
     def plug(self) -> None:
         self.master, self.slave = pty.openpty()
