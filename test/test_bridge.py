@@ -118,7 +118,8 @@ def start_when_ready(emulator, controller, bridge, state_subscribers=1):
     controller (and any of the test's own subscriptions) on both topics: before that
     the robot stands, and on a loaded machine discovery took seconds."""
     wait_for(lambda: 'ready' in log_text(controller) and 'opened' in log_text(bridge)
-             and peers(bridge)[0] >= 1 and peers(bridge)[1] >= state_subscribers, 60,
+             and all(seen >= least for seen, least in zip(peers(bridge), (1, state_subscribers))),
+             60,
              'the controller and the bridge')
     emulator.send_signal(signal.SIGUSR1)
 

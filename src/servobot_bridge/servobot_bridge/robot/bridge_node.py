@@ -63,10 +63,13 @@ def open_port(port: str, baud: int) -> serial.Serial:
     return link
 
 
+NO_SUCH_PORT = 'no such port'
+
+
 def port_problem(port: str, error: Exception) -> str:
     """Say why a port did not open, in the user's terms, and what to do about it."""
     if not os.path.exists(port):
-        return 'no such port'
+        return NO_SUCH_PORT
     if not stat.S_ISCHR(os.stat(port).st_mode):  # a folder, a plain file
         return 'not a serial port'
     if not os.access(port, os.R_OK | os.W_OK):
@@ -170,10 +173,11 @@ class Bridge(Node):
             try:
                 link = self.open()
             except (serial.SerialException, OSError) as error:
-                hint = '' if os.path.exists(self.port) else \
-                    ' (set wait_for_port:=true to wait for it)'
+                problem = port_problem(self.port, error)
+                if problem == NO_SUCH_PORT:  # it may be a USB cable not yet plugged in
+                    problem += ' (set wait_for_port:=true to wait for it)'
                 raise ValueError(f'{node}: parameter \'port\' = {self.port!r}: cannot '
-                                 f'open it: {port_problem(self.port, error)}{hint}') from None
+                                 f'open it: {problem}') from None
         self.create_timer(diagnostics_s, self.publish_diagnostics)
         self.thread = threading.Thread(target=self.serial_loop, args=(link,), daemon=True)
         self.thread.start()
