@@ -245,6 +245,7 @@ def test_params_files_name_the_node_and_allow_wildcards(procs, tmp_path):
 @pytest.mark.parametrize('package, name', [
     ('servobot_ga', 'assess'), ('servobot_ga', 'bag_plots'),
     ('servobot_sim', 'plot_environments'), ('servobot_sim', 'bench_sim'),
+    ('servobot_sim', 'bench_lockstep'),
     ('servobot_ga', 'bench_dispatch'), ('servobot_ga', 'bench_stack'),
     ('servobot_ga', 'bench_unequal'), ('servobot_bridge', 'bench_recorder'),
     ('servobot_bridge', 'bench_bridge'), ('servobot_bridge', 'bs2_emulator'),

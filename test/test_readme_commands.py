@@ -159,6 +159,7 @@ def test_re_evolving_on_a_fitted_gait_table(procs, tmp_path):
 # benchmark -> size-shrinking options (the defaults are the paper's sizes: minutes each)
 BENCH_SIZES = {
     'bench_sim': ['--designs', '16', '--repeats', '1'],
+    'bench_lockstep': ['--designs', '16', '--generations', '4', '--segment', '2'],
     'bench_dispatch': ['--generations', '2', '--population', '16'],
     'bench_stack': ['--generations', '2', '--population', '16'],
     'bench_unequal': ['--generations', '2', '--population', '16'],
@@ -167,6 +168,7 @@ BENCH_SIZES = {
 }
 BENCH_LAST_LINES = {
     'bench_sim': r'robot_steps_per_s=\d+ peak_rss_mb=\S+ .*',
+    'bench_lockstep': r'lockstep_efficiency=\d+\.\d{3} kernel_cpu_ratio=\d+\.\d{3}',
     'bench_dispatch': r'in_process_s=\S+ distributed_s=\S+ overhead_pct=\S+',
     'bench_stack': r'stack_efficiency=\d+\.\d{3}',
     'bench_unequal': r'unequal_efficiency=\d+\.\d{3}',

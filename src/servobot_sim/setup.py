@@ -38,6 +38,7 @@ setup(
             'simulator = servobot_sim.node_commands:simulator',
             'controller = servobot_sim.node_commands:controller',
             'bench_sim = servobot_sim.bench_sim:main',
+            'bench_lockstep = servobot_sim.bench_lockstep:main',
             'plot_environments = servobot_sim.plotting:main',
             'make_arenas = servobot_sim.make_arenas:main',
         ],

@@ -74,9 +74,8 @@ def compile_kernel() -> None:
     robot.step(0)
 
 
-def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+def add_batch_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of a paper-sized batch benchmark (bench_sim's, bench_lockstep's)."""
     parser.add_argument('--environment', default='params/environments/central_mountain.yaml',
                         help='environment YAML')
     parser.add_argument('--gaits', default='params/gaits.yaml', help='gait table YAML')
@@ -85,30 +84,48 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument('--designs', type=integer(1), default=256, help='random designs a batch')
     parser.add_argument('--trials', type=integer(1), default=3, help='trials per design')
     parser.add_argument('--max-steps', type=integer(1), default=300, help='step limit of a trial')
-    parser.add_argument('--repeats', type=integer(1), default=5,
-                        help='batches scored; the best rate is the figure')
     parser.add_argument('--seed', type=integer(0), default=1,
                         help='seed of the designs and trials')
     parser.add_argument('--collision-response', default='slide',
                         help='slide, turn_in_place or reject')
+
+
+def batch_scenario(args: argparse.Namespace) -> Scenario:
+    """Return the scenario of add_batch_arguments' options (the arena not yet jittered)."""
+    return Scenario(load_arena(resolve(args.environment)),
+                    load_gait_table(resolve(args.gaits)),
+                    load_sensor_base(resolve(args.sensor_base)),
+                    trials=args.trials, max_steps=args.max_steps,
+                    collision_response=args.collision_response)
+
+
+def random_batch(rng: np.random.Generator, scenario: Scenario,
+                 designs: int) -> tuple[DesignBatch, np.ndarray, Scenario]:
+    """Return one benchmark batch: random designs, their trials' seeds, a jittered arena."""
+    batch = random_designs(rng, designs)
+    seeds = rng.integers(0, 2**63, (designs, scenario.trials), dtype=np.uint64)
+    arena = scenario.arena.jittered(rng)
+    return batch, seeds, dataclasses.replace(scenario, arena=arena)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    add_batch_arguments(parser)
+    parser.add_argument('--repeats', type=integer(1), default=5,
+                        help='batches scored; the best rate is the figure')
     args = parse_arguments(parser, argv)
-    scenario = Scenario(load_arena(resolve(args.environment)),
-                        load_gait_table(resolve(args.gaits)),
-                        load_sensor_base(resolve(args.sensor_base)),
-                        trials=args.trials, max_steps=args.max_steps,
-                        collision_response=args.collision_response)
+    scenario = batch_scenario(args)
     rng = np.random.default_rng(args.seed)
     started = time.perf_counter()
     evaluate_designs(*tiny_scenario_and_designs())
     print(f'kernel ready in {time.perf_counter() - started:.2f} s (numba compile or cache load)')
     best = best_cpu = 0.0
     for repeat in range(args.repeats):
-        designs = random_designs(rng, args.designs)
-        seeds = rng.integers(0, 2**63, (args.designs, args.trials), dtype=np.uint64)
-        arena = scenario.arena.jittered(rng)
+        batch = random_batch(rng, scenario, args.designs)
         started = time.perf_counter()
         cpu_started = time.process_time()
-        result = evaluate_designs(designs, seeds, dataclasses.replace(scenario, arena=arena))
+        result = evaluate_designs(*batch)
         elapsed = time.perf_counter() - started
         cpu = time.process_time() - cpu_started
         rate = result.robot_steps / elapsed
