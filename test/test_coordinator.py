@@ -78,6 +78,22 @@ def test_two_workers_give_the_same_stats_as_one(procs, tmp_path, reference):
     assert read_stats(run) == reference['small']
 
 
+def test_a_worker_with_a_small_budget_gets_its_requests_cut_and_the_same_stats(
+        procs, tmp_path, reference):
+    # max_request_robot_steps 9000 (default 1e8): 10 of SMALL's designs (3 trials x 300
+    # steps). A lone worker was sent the same refused request every request_timeout_s
+    # and the run never went on (found by a new-user pass).
+    procs.start('budget', worker_command('budget_worker', max_request_robot_steps=9000))
+    process = procs.start('budget_run', coordinator_command(
+        tmp_path / 'runs', 'budget', local_workers=0, min_workers=1, **SMALL))
+    process.wait(timeout=120)
+    text = log_text(process)
+    assert process.returncode == 0, text
+    assert 'worker /budget_worker/evaluate_designs serves at most 9000 robot-steps a request ' \
+        '(its max_request_robot_steps): its requests are cut to 10 designs' in text, text
+    assert read_stats(tmp_path / 'runs' / 'budget') == reference['small']
+
+
 def test_the_coordinator_scoring_a_share_itself_gives_the_same_stats(procs, tmp_path,
                                                                        reference):
     # evaluate_here with one local worker: the coordinator's process is the second worker.

@@ -147,9 +147,35 @@ def test_two_runs_at_once_over_one_pool_equal_the_runs_alone(tmp_path):
              '--report', str(tmp_path / f'{name}_report')] + plan + extra,
             capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
         assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    # It says which group the runs use (before, only with --worker-group: a new-user pass).
+    assert re.search(r'the runs share a pool of \d+ local workers, group experiment_\d+ ',
+                     done.stdout), done.stdout
     for environment in ('random_one', 'random_two'):
         run = pathlib.Path('quick') / 'base' / environment / 'run0'
         assert read_stats(tmp_path / 'together' / run) == read_stats(tmp_path / 'alone' / run)
+
+
+def test_a_run_with_no_worker_ends_the_experiment_with_its_code_and_what_to_do(tmp_path):
+    import shutil
+    # The params folder's no_worker_timeout_s 2 s (default 60 s), to end sooner; a group
+    # no worker serves. The experiment exited 1, against the README's 3, and its advice
+    # was the coordinator's 'set local_workers > 0' (found by a new-user pass).
+    params = tmp_path / 'params'
+    shutil.copytree(PARAMS, params)
+    evolve = params / 'evolve.yaml'
+    evolve.write_text(re.sub(r'no_worker_timeout_s: \S+', 'no_worker_timeout_s: 2.0',
+                             evolve.read_text()))
+    done = subprocess.run(
+        [executable('servobot_ga', 'experiment'), '--protocol', 'quick', '--experiments',
+         'base', '--runs', '1', '--environments', 'random_one', '--params', str(params),
+         '--out', str(tmp_path / 'runs'), '--pool-workers', '0', '--worker-group', 'nobody'],
+        capture_output=True, text=True, env=ros_env(new_domain_id()), cwd=ROOT, timeout=300)
+    assert done.returncode == 3, done.stdout[-3000:] + done.stderr[-3000:]
+    assert re.search(r'error: the coordinator for \S+run0 exited with 3 \(no worker\): start '
+                     r'workers of group nobody \(worker --ros-args -p worker_group:=nobody\), '
+                     r'or give --pool-workers N; then run the same command again to resume',
+                     done.stderr), done.stderr
+    assert 'Traceback' not in done.stderr, done.stderr
 
 
 def run_experiment(tmp_path, *words, timeout=600):

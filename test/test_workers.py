@@ -9,7 +9,7 @@ import numpy as np
 
 from harness import (coordinator_command, log_text, PARAMS, spin_until, wait_for,
                      worker_command)
-from test_coordinator import SMALL
+from test_coordinator import LONGER, SMALL
 
 
 def test_worker_groups_keep_workers_apart(procs, tmp_path):
@@ -60,8 +60,23 @@ def test_a_request_over_the_budget_is_refused(procs, ros_node):
     future = client.call_async(_big_request(trials=1000, max_steps=100000))
     assert spin_until(ros_node, future.done, 10), 'no quick reply'
     reply = future.result()
-    assert reply.result == EvaluateDesigns.Response.RESULT_INVALID_REQUEST
+    assert reply.result == EvaluateDesigns.Response.RESULT_OVER_BUDGET
     assert 'max_request_robot_steps (10000000)' in reply.message, reply.message
+    assert reply.max_request_robot_steps == 10**7  # in every answer: a coordinator cuts to it
+
+
+def test_two_workers_of_one_name_are_warned_of(procs, tmp_path):
+    # -r __node: the same name for both (default worker_<host>_<pid>). They counted as
+    # one, half the pool idle, and nothing said so (found by a new-user pass).
+    twins = [procs.start(f'twin{i}', worker_command('twin_worker')) for i in range(2)]
+    wait_for(lambda: all('serving' in log_text(twin) for twin in twins), 60, 'the workers')
+    # LONGER: a run of seconds, for discovery to find both (SMALL's ends in 0.4 s).
+    coordinator = procs.start('coordinator', coordinator_command(
+        tmp_path / 'runs', 'twins', local_workers=0, min_workers=1, **LONGER))
+    coordinator.wait(timeout=120)
+    text = log_text(coordinator)
+    assert coordinator.returncode == 0, text
+    assert '2 workers serve /twin_worker/evaluate_designs: they count as one' in text, text
 
 
 def test_a_worker_stops_within_a_second_mid_batch(procs, ros_node):

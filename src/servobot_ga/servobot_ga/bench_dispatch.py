@@ -30,6 +30,7 @@ import argparse
 from collections.abc import Sequence
 import dataclasses
 import os
+import re
 import statistics
 import sys
 import tempfile
@@ -87,6 +88,8 @@ def arguments(description: str, argv: list[str] | None, workers: int = 1,
     args.scenario = load_scenario(args.environment, 'params/gaits.yaml',
                                   'params/sensor_base.yaml')
     args.settings = GASettings(population_size=args.population, generations=args.generations)
+    # The node's name: the command's (bench_stack_<pid>, ...), in a node name's letters.
+    args.node_name = re.sub(r'\W|^(?=\d)', '_', parser.prog.removesuffix('.py')) or 'bench'
     return args
 
 
@@ -128,7 +131,7 @@ class DistributedRuns:
 
     def __enter__(self) -> DistributedRuns:
         rclpy.init(args=self.argv)
-        self.node = rclpy.create_node(f'bench_dispatch_{os.getpid()}')
+        self.node = rclpy.create_node(f'{self.args.node_name}_{os.getpid()}')
         executor = SingleThreadedExecutor()
         executor.add_node(self.node)
         log_dir = tempfile.mkdtemp(prefix='bench_dispatch_')

@@ -136,8 +136,11 @@ class Coordinator(Node):
                                                      self.p['no_worker_timeout_s'])
             if not found:  # none for no_worker_timeout_s: the first generation would wait
                 raise self.dispatcher.no_workers_error()  # as long again before it stops
-            log.info(f'{found} worker{"s" if found != 1 else ""} ready (waited for '
-                     f'{self.p["min_workers"]})')
+            short = found < self.p['min_workers']  # the run goes on with fewer
+            (log.warning if short else log.info)(
+                f'{found} worker{"s" if found != 1 else ""} ready (waited for '
+                f'{self.p["min_workers"]}' + (f' for {self.p["no_worker_timeout_s"]:g} s'
+                                              if short else '') + ')')
         if self.p['evaluate_here']:
             log.info('evaluate_here: this coordinator scores a share of every generation '
                      'itself, so it does not wait for workers and never stops for lack of them')
@@ -308,19 +311,23 @@ def done(node: Coordinator) -> str:
     return f'{count} generation{"" if count == 1 else "s"}'
 
 
-def interrupted(node: Coordinator | None) -> int:
+def resume_hint() -> str:
     """
-    Checkpoint after Ctrl-C or SIGTERM and say how to resume; return the exit code.
+    Say how to go on from a checkpoint.
 
     The advice is resume:=true, or $SERVOBOT_RESUME_HINT where a command that runs
     coordinators resumes them itself (experiment).
     """
+    return os.environ.get('SERVOBOT_RESUME_HINT') or \
+        'to resume, run the same command with -p resume:=true added'
+
+
+def interrupted(node: Coordinator | None) -> int:
+    """Checkpoint after Ctrl-C or SIGTERM and say how to resume; return the exit code."""
     if node is not None:
         node.checkpoint()
-        hint = os.environ.get('SERVOBOT_RESUME_HINT') or \
-            'to resume, run the same command with -p resume:=true added'
         print(f'interrupted: checkpoint after {done(node)} in '
-              f'{node.folder.checkpoint}; {hint}', file=sys.stderr)
+              f'{node.folder.checkpoint}; {resume_hint()}', file=sys.stderr)
     return 0  # a stop the user asked for, with nothing lost, is a clean exit
 
 
@@ -341,7 +348,7 @@ def main(args: list[str] | None = None) -> None:
         assert node is not None  # raised by node.run()
         node.checkpoint()
         print(f'error: {error}; checkpoint after {done(node)} in '
-              f'{node.folder.checkpoint}', file=sys.stderr)
+              f'{node.folder.checkpoint}; {resume_hint()}', file=sys.stderr)
         code = 3
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)

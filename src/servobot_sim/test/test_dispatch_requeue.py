@@ -23,7 +23,7 @@ from conftest import scenario_for
 from servobot_sim.bench_sim import random_designs
 from servobot_sim.evaluate_designs import client as client_module
 from servobot_sim.evaluate_designs.client import (
-    _Generation, _Job, _Worker, BACKUP_AFTER, BACKUP_SLACK_S, Dispatcher)
+    _Generation, _Job, _Worker, BACKUP_AFTER, BACKUP_SLACK_S, Dispatcher, NoWorkersError)
 from servobot_sim.evaluate_designs.codec import from_array
 from servobot_sim.ros_util import Stopped
 
@@ -80,11 +80,40 @@ class LyingService(Service):
         return np.full(len(seeds), -1.0)
 
 
+class BudgetService(Service):
+    """A worker's client whose worker serves at most `budget` robot-steps a request."""
+
+    def __init__(self, budget):
+        super().__init__()
+        self.budget = budget
+
+    def answer(self, index=0):
+        request = self.pending[index][0]
+        if len(request.seeds) * request.max_steps > self.budget:  # seeds: designs x trials
+            _, future = self.pending.pop(index)
+            future.set_result(EvaluateDesigns.Response(
+                result=EvaluateDesigns.Response.RESULT_OVER_BUDGET, success=False,
+                message='over budget', max_request_robot_steps=self.budget))
+            return future
+        future = super().answer(index)
+        future.result().max_request_robot_steps = self.budget
+        return future
+
+
 class Node:
-    """What the Dispatcher asks of its node here: a logger."""
+    """What the Dispatcher asks of its node here: a logger, and the graph's services."""
+
+    def __init__(self, services=()):
+        self.services = dict(services)  # service name -> its servers
 
     def get_logger(self):
         return logging.getLogger('test_dispatch_requeue')
+
+    def get_service_names_and_types(self):
+        return [(name, [client_module.SERVICE_TYPE]) for name in self.services]
+
+    def count_services(self, name):
+        return self.services.get(name, 0)
 
 
 @pytest.fixture
@@ -145,7 +174,7 @@ def test_an_overdue_request_expires_after_request_timeout_s_and_goes_elsewhere(c
     clock.now += 0.02
     with caplog.at_level(logging.WARNING, logger='test_dispatch_requeue'):
         d._expire(gen)
-    assert caplog.messages == ['worker a did not answer in 30 s; resending its designs']
+    assert caplog.messages == ['worker a did not answer in 30 s; its designs go back to the queue']
     assert not d._in_flight and a.in_flight == 0
     assert a.excluded_until == clock.now + TIMEOUT_S  # a rests for a timeout
     assert d.ready_workers() == [b]
@@ -386,3 +415,59 @@ def test_a_timeout_of_a_chunk_scored_by_its_backup_says_nothing_is_resent(clock,
     assert caplog.messages == [
         'worker a did not answer in 30 s; its designs were scored by another worker']
     assert not gen.retry and not d._in_flight
+
+
+def budget_dispatcher(clock, budgets):
+    """Return a Dispatcher over workers with these budgets (robot-steps; None: the default)."""
+    d = dispatcher()
+    for name, budget in budgets.items():
+        d.workers[name] = _Worker(name, Service() if budget is None else BudgetService(budget))
+    d.discover = lambda force=False: None  # the workers above are the graph
+    d.executor = Executor(clock, d)
+    return d
+
+
+def test_a_lone_worker_over_its_budget_gets_requests_cut_to_fit(clock, caplog):
+    # A design is 3 trials x 300 steps = 900 robot-steps: 9000 are 10 designs. A lone
+    # worker was sent the same refused request every request_timeout_s, and the run
+    # never went on (found by a new-user pass).
+    d = budget_dispatcher(clock, {'a': 9000})
+    started = clock.now
+    with caplog.at_level(logging.WARNING, logger='test_dispatch_requeue'):
+        (fitness, _, _), = d.evaluate_all([problem(40)])
+    assert np.array_equal(fitness, first_seeds(problem(40)))
+    sizes = [len(request.seeds) // TRIALS for request in d.workers['a'].client.sent]
+    assert sizes[0] == 40 and max(sizes[1:]) == 10 and sum(sizes[1:]) == 40, sizes
+    assert caplog.messages == ['worker a serves at most 9000 robot-steps a request (its '
+                               'max_request_robot_steps): its requests are cut to 10 designs']
+    assert clock.now - started < 1.0  # it did not rest for request_timeout_s
+    d.evaluate_all([problem(40)])  # its budget known from its answers: nothing refused
+    assert all(len(request.seeds) // TRIALS <= 10 for request in
+               d.workers['a'].client.sent[len(sizes):])
+
+
+def test_a_worker_whose_budget_is_below_one_design_gets_no_more_requests(clock, caplog):
+    d = budget_dispatcher(clock, {'a': 500, 'b': None})
+    with caplog.at_level(logging.ERROR, logger='test_dispatch_requeue'):
+        (fitness, _, _), = d.evaluate_all([problem(30)])
+        d.evaluate_all([problem(30)])
+    assert np.array_equal(fitness, first_seeds(problem(30)))
+    assert len(d.workers['a'].client.sent) == 1  # its first share, refused; then none
+    assert caplog.messages == [
+        'worker a cannot score a design of this run (its max_request_robot_steps 500 is '
+        'below one design: 3 trials x 300 max_steps = 900 robot-steps; raise it there); it '
+        'gets no more requests']
+
+
+def test_the_no_worker_error_names_the_workers_it_saw_and_could_not_use(clock):
+    d = budget_dispatcher(clock, {'a': 500})
+    d.node = Node({'/a/evaluate_designs': 1, '/lab_b/w/evaluate_designs': 2,
+                   '/lab_b/gone/evaluate_designs': 0})
+    d.no_worker_timeout_s = 5.0
+    with pytest.raises(NoWorkersError) as error:
+        d.evaluate_all([problem(8)])
+    assert str(error.value).startswith(
+        "no EvaluateDesigns worker for 5 s in worker_group ''; present but unable: a (its "
+        'max_request_robot_steps 500 is below one design: 3 trials x 300 max_steps = 900 '
+        "robot-steps; raise it there); workers of other groups are on this domain: "
+        "'lab_b' (1) (set worker_group to use them); start workers"), str(error.value)

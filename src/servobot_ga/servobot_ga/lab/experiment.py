@@ -250,7 +250,8 @@ class Experiment:
     def run_all(self) -> list[Run]:
         runs = self.plan()
         todo = [r for r in runs if not r.finished()]
-        print(f'{len(runs)} runs planned, {len(runs) - len(todo)} already finished, '
+        print(f'{len(runs)} run{"" if len(runs) == 1 else "s"} planned, '
+              f'{len(runs) - len(todo)} already finished, '
               f'{len(todo)} to run ({self.args.protocol} protocol: '
               f'{self.protocol.population_size} x {self.protocol.generations})', flush=True)
         started = time.monotonic()
@@ -258,6 +259,10 @@ class Experiment:
         if todo and self.pool_parameters() and pool is None:
             print(f'the runs wait for workers of group {self.group} started elsewhere: '
                   f'worker --ros-args -p worker_group:={self.group}', flush=True)
+        elif todo and pool is not None:
+            print(f'the runs share a pool of {self.args.pool_workers} local workers, group '
+                  f'{self.group} (workers elsewhere join it with worker --ros-args -p '
+                  f'worker_group:={self.group})', flush=True)
         queue = list(todo)
         running: dict[subprocess.Popen, tuple[Run, float]] = {}  # Popen -> (run, started at)
         done = 0
@@ -275,8 +280,11 @@ class Experiment:
                     run, t0 = running.pop(process)
                     self.record_time(run, time.monotonic() - t0)
                     if process.returncode != 0:
-                        raise SystemExit(f'error: the coordinator for {run.folder} exited '
-                                         f'with {process.returncode}')
+                        print(f'error: the coordinator for {run.folder} exited with '
+                              f'{process.returncode}{self.advice(process.returncode)}',
+                              file=sys.stderr, flush=True)
+                        # Its code, as the coordinator's (3: no worker); a signal's: 1.
+                        raise SystemExit(process.returncode if process.returncode > 0 else 1)
                     if not run.finished():  # stopped by a signal of its own, checkpoint kept
                         raise SystemExit(f'interrupted: the coordinator for {run.folder} '
                                          f'stopped early; {RESUME_HINT}')
@@ -302,6 +310,14 @@ class Experiment:
             if todo:
                 self.record_elapsed(time.monotonic() - started)
         return runs
+
+    def advice(self, code: int) -> str:
+        """Say what to do about a coordinator exit code 3 (no worker), in this command's terms."""
+        if code != 3:
+            return ''
+        where = (f'start workers of group {self.group} (worker --ros-args -p '
+                 f'worker_group:={self.group})' if self.pool_parameters() else 'start workers')
+        return f' (no worker): {where}, or give --pool-workers N; then {RESUME_HINT}'
 
     def start_pool(self) -> LocalWorkers | None:
         """Start the shared pool's local workers (None when runs do not share a pool)."""

@@ -15,7 +15,10 @@ a worker that died or hangs silently does not hold the generation up.
 
 A chunk whose worker vanished (its service left the graph, or its local
 process died), timed out or answered with an error goes back to the queue for
-another worker; a late or duplicate reply is ignored. A random share
+another worker; a late or duplicate reply is ignored. A worker's answers say
+its budget (`max_request_robot_steps`): a request over it is refused, and the
+worker's requests are cut to fit from then on (a worker whose budget is below
+one design takes none in the run). A random share
 (`verify_fraction`) of every answer is re-evaluated on a second worker, its
 designs appended to that worker's own request of the same round; when the two
 differ, the coordinator's own kernel settles which worker is wrong and
@@ -61,6 +64,8 @@ BACKUP_SLACK_S = 0.05  # plus this, for the round trip and the scheduler
 CHECK_PATIENCE_S = 1.0
 # The executor (the node's parameter services) is spun at least this often during a run (s).
 OTHERS_PERIOD_S = 0.1
+# A wait for workers is logged once it has lasted this long, and again as often (s).
+WAIT_NOTE_S = 5.0
 
 
 def evaluate_designs(designs: DesignBatch, seeds: np.ndarray,
@@ -98,6 +103,9 @@ class _Worker:
         self.design_s = None
         self.latency_s = None
         self.last_answer = 0.0
+        # Its max_request_robot_steps, from its answers (None: not known yet, or no limit):
+        # its requests are cut to fit.
+        self.budget: int | None = None
 
 
 @dataclasses.dataclass(eq=False)
@@ -199,6 +207,7 @@ class Dispatcher:
             1, thread_name_prefix='evaluate_here') if evaluate_here else None
         self._here_done = GuardCondition(None, None, node.context) if evaluate_here else None
         self.banned = set()  # lying or dead workers, never taken back during the run
+        self.unable: dict[str, str] = {}  # worker -> why it can score no design of this run
         self.helpers = set()  # every worker that answered, for the efficiency figure
         self.compute_time_s = 0.0
         self.requests = 0
@@ -214,6 +223,8 @@ class Dispatcher:
         # generation stay until they end, as they keep their worker busy.
         self._in_flight = {}
         self._warned_single = False
+        self._shared: set[str] = set()  # service names served by several workers, warned of
+        self._said_late: dict[str, float] = {}  # worker -> when its expiry was last logged
         # Answers are waited for on the workers' clients alone (ResponseWaitSet), the
         # executor spun every OTHERS_PERIOD_S; None: the executor only.
         self._responses = ResponseWaitSet(node.context) if direct_responses else None
@@ -230,9 +241,16 @@ class Dispatcher:
             self.node.get_logger().warning(f'worker process died: {name}')
         # A service's name stays in the graph while any client of it does, this node's
         # own among them: a worker that stopped cleanly is gone when no server is left.
-        names = {name for name, types in self.node.get_service_names_and_types()
-                 if SERVICE_TYPE in types and service_namespace(name) in self.namespaces
-                 and name not in self.banned and self.node.count_services(name)}
+        servers = {name: self.node.count_services(name)
+                   for name, types in self.node.get_service_names_and_types()
+                   if SERVICE_TYPE in types and service_namespace(name) in self.namespaces
+                   and name not in self.banned}
+        names = {name for name, count in servers.items() if count}
+        for name in {name for name, count in servers.items() if count > 1} - self._shared:
+            self._shared.add(name)
+            self.node.get_logger().warning(
+                f'{servers[name]} workers serve {name}: they count as one, and one of them '
+                'gets its requests; give each worker its own node name (-r __node:=NAME)')
         for name in names - self.workers.keys():
             self.workers[name] = _Worker(name, self.node.create_client(EvaluateDesigns, name))
             self.node.get_logger().info(f'worker joined: {name}')
@@ -244,20 +262,45 @@ class Dispatcher:
 
     def wait_for_workers(self, count: int, timeout_s: float) -> int:
         """Spin until `count` workers are ready (or timeout_s passes); return how many are."""
-        deadline = time.monotonic() + timeout_s
-        while len(self.remote_workers()) < count and time.monotonic() < deadline:
+        started = time.monotonic()
+        said = -math.inf
+        while len(self.remote_workers()) < count and time.monotonic() < started + timeout_s:
             self._check_stop()
             self.discover(force=True)
             self.executor.spin_once(timeout_sec=0.1)
+            said = self._say_waiting(count, started, said, timeout_s)
         return len(self.remote_workers())
+
+    def _say_waiting(self, count: int, since: float, said: float, timeout_s: float) -> float:
+        """Log a wait for workers once it has lasted WAIT_NOTE_S, then every WAIT_NOTE_S."""
+        now = time.monotonic()
+        if now - since < WAIT_NOTE_S or now - said < WAIT_NOTE_S:
+            return said
+        group = f'worker_group {self.worker_group!r}'
+        self.node.get_logger().info(
+            f'waiting for workers in {group}: {len(self.remote_workers())} of {count} '
+            f'ready after {now - since:.0f} s (gives up after {timeout_s:g} s)')
+        return now
 
     def no_workers_error(self) -> NoWorkersError:
         """Return the error of no worker for no_worker_timeout_s, with how to start one."""
         group = (f' --ros-args -p worker_group:={self.worker_group}'
                  if self.worker_group else '')
+        present = [f'{name} {why}' for name, why in self.unable.items()
+                   if name in self.workers]
+        others = collections.Counter(
+            service_namespace(name).strip('/') or '(none: the root namespace)'
+            for name, types in self.node.get_service_names_and_types()
+            if SERVICE_TYPE in types and service_namespace(name) not in self.namespaces
+            and self.node.count_services(name))
+        seen = ''.join(
+            [f'; present but unable: {", ".join(present)}' if present else '',
+             '; workers of other groups are on this domain: ' + ', '.join(
+                 f'{group!r} ({count})' for group, count in sorted(others.items()))
+             + ' (set worker_group to use them)' if others else ''])
         return NoWorkersError(
             f'no EvaluateDesigns worker for {self.no_worker_timeout_s:.0f} s in '
-            f'worker_group {self.worker_group!r}; start workers '
+            f'worker_group {self.worker_group!r}{seen}; start workers '
             f'(ros2 run servobot_sim worker{group}, or install/servobot_sim/lib/'
             f'servobot_sim/worker{group}) on the same ROS_DOMAIN_ID, or set '
             'local_workers > 0')
@@ -305,6 +348,7 @@ class Dispatcher:
         gen = _Generation(problems, self._prepared)
         self.discover(force=not self.remote_workers())
         idle_since = time.monotonic()
+        said = -math.inf
         while not gen.complete(self._pending()):
             # Before anything is sent, too: a stop between generations starts none.
             self._check_stop()
@@ -314,6 +358,8 @@ class Dispatcher:
                 idle_since = time.monotonic()
             elif time.monotonic() - idle_since > self.no_worker_timeout_s:
                 raise self.no_workers_error()
+            else:
+                said = self._say_waiting(1, idle_since, said, self.no_worker_timeout_s)
             # Round robin, one request per worker and pass, so that the first (largest)
             # chunks of a generation go to different workers.
             hungry = sorted(ready, key=lambda w: w.in_flight)
@@ -424,8 +470,7 @@ class Dispatcher:
             pending.append(self._here_running)
         return pending
 
-    @staticmethod
-    def _attach_checks(gen, jobs):
+    def _attach_checks(self, gen, jobs):
         # A check rides in another worker's request of the same round, after that
         # worker's own designs: a request of its own would cost both sides the fixed cost
         # of a request and the generation a second answer to wait for. A check that no
@@ -435,7 +480,8 @@ class Dispatcher:
         for check in gen.verify:
             fits = [(sum(len(r.indices) for r in job.riders), k)
                     for k, (worker, job) in enumerate(carriers)
-                    if worker.name != check.avoid and job.problem == check.problem]
+                    if worker.name != check.avoid and job.problem == check.problem
+                    and job.size() + len(check.indices) <= self._cap(gen, worker, job.problem)]
             if fits:
                 carriers[min(fits)[1]][1].riders.append(check)
             else:
@@ -445,13 +491,13 @@ class Dispatcher:
     def _next_job(self, gen, worker, ready):
         # A worker's own share goes before checks of others', so that the first round
         # gives every worker its share and then, queued behind it, a check.
-        job = self._take(gen.retry, worker)
+        job = self._take(gen, gen.retry, worker)
         if job is None and gen.left_to_cut():
             job = self._cut(gen, worker, ready)
         if job is not None:
             self._plan_check(gen, job, worker.name)
             return job
-        job = self._take(gen.verify, worker)
+        job = self._take(gen, gen.verify, worker)
         if job is not None:
             return job
         if worker.in_flight:
@@ -462,19 +508,35 @@ class Dispatcher:
         # has its chunks computed elsewhere within a few chunk times.
         for name, job, _ in self._overdue(gen):
             if name != worker.name and not job.verify and not job.backed_up \
-                    and not gen.answered(job):
+                    and not gen.answered(job) \
+                    and len(job.indices) <= self._cap(gen, worker, job.problem):
                 job.backed_up = True
                 return _Job(job.problem, job.indices, avoid=name)
         return None
 
-    @staticmethod
-    def _take(queue, worker):
-        """Remove and return the first job of queue that worker may take (None: none)."""
+    def _take(self, gen, queue, worker):
+        """
+        Remove and return the first job of queue that worker may take (None: none).
+
+        A job over the worker's budget is cut: its first part is returned, the rest stays.
+        """
         for k, job in enumerate(queue):
             if job.avoid != worker.name:
+                cap = self._cap(gen, worker, job.problem)
+                if len(job.indices) > cap:
+                    queue[k] = dataclasses.replace(job, indices=job.indices[cap:], riders=[])
+                    return dataclasses.replace(job, indices=job.indices[:cap], riders=[])
                 del queue[k]
                 return job
         return None
+
+    @staticmethod
+    def _cap(gen, worker, problem):
+        """Return the most designs of a problem worker takes in one request (its budget)."""
+        if worker.budget is None:
+            return math.inf
+        scenario = gen.problems[problem][2]
+        return worker.budget // (scenario.trials * scenario.max_steps)
 
     def _plan_check(self, gen, job, name):
         """Queue a check of a random share (verify_fraction) of a chunk just cut for name."""
@@ -529,7 +591,8 @@ class Dispatcher:
         # generation; a lone worker gets the problem whole.
         parts = self.batches_per_worker if len(ready) > 1 else 1
         share = math.ceil(self._share(worker, ready, n) / parts)
-        stop = min(n, start + max(self.min_chunk_designs, share))
+        stop = min(n, start + max(self.min_chunk_designs, share),
+                   start + self._cap(gen, worker, p))
         gen.cursor = [p + 1, 0] if stop == n else [p, stop]
         return _Job(p, np.arange(start, stop))
 
@@ -584,6 +647,12 @@ class Dispatcher:
         if name in self.banned or of is not gen:
             return  # a liar's, or a backup's reply that came after its generation ended
         response = future.result() if not future.cancelled() else None
+        if response is not None and response.max_request_robot_steps and worker is not None:
+            worker.budget = int(response.max_request_robot_steps)
+        if response is not None and worker is not None \
+                and response.result == EvaluateDesigns.Response.RESULT_OVER_BUDGET:
+            self._over_budget(gen, job, worker)
+            return
         n = job.size()
         trials = gen.problems[job.problem][1].shape[1]
         if response is not None and response.success and len(response.fitness) == n \
@@ -601,6 +670,26 @@ class Dispatcher:
                                        'sending them to another worker')
         if worker is not None:
             worker.excluded_until = time.monotonic() + self.request_timeout_s
+        self._requeue(gen, job)
+
+    def _over_budget(self, gen, job, worker):
+        """Cut a refused job to the worker's budget; a worker unable to take one design, none."""
+        scenario = gen.problems[job.problem][2]
+        cap = self._cap(gen, worker, job.problem)
+        log = self.node.get_logger()
+        if cap < 1:
+            why = (f'(its max_request_robot_steps {worker.budget} is below one design: '
+                   f'{scenario.trials} trials x {scenario.max_steps} max_steps = '
+                   f'{scenario.trials * scenario.max_steps} robot-steps; raise it there)')
+            if worker.name not in self.unable:
+                log.error(f'worker {worker.name} cannot score a design of this run {why}; '
+                          'it gets no more requests')
+            self.unable[worker.name] = why
+            worker.excluded_until = math.inf
+        else:
+            log.warning(f'worker {worker.name} serves at most {worker.budget} robot-steps a '
+                        f'request (its max_request_robot_steps): its requests are cut to '
+                        f'{cap} designs')
         self._requeue(gen, job)
 
     def _answered(self, gen, job, name, worker, sent, fitness, success, trial_steps,
@@ -726,14 +815,18 @@ class Dispatcher:
                 # Its designs may have been scored since by a backup copy, or belong to a
                 # generation already complete: then nothing is sent again.
                 resent = of is gen and (job.verify or not gen.answered(job))
-                then = 'resending its designs' if resent else \
+                then = 'its designs go back to the queue' if resent else \
                     'its designs were scored by another worker'
+                # One line per worker and timeout: its requests expire one after another.
+                said = self._said_late.get(name, -math.inf) > now - self.request_timeout_s
                 if worker is not None:
                     worker.excluded_until = now + self.request_timeout_s
-                    self.node.get_logger().warning(
-                        f'worker {name} did not answer in {self.request_timeout_s:.0f} s; '
-                        + then)
-                else:
+                    if not said:
+                        self.node.get_logger().warning(
+                            f'worker {name} did not answer in {self.request_timeout_s:.0f} s; '
+                            + then)
+                elif not said:
                     self.node.get_logger().warning(f'worker {name} is gone; {then}')
+                self._said_late[name] = now
                 if of is gen:
                     self._requeue(gen, job)

@@ -7,8 +7,9 @@ of a second even in the middle of a batch. A small one (a paper-sized
 generation is 230,400 robot-steps, about 15 ms) runs in the node's own thread:
 the hand-off to the kernel thread and back cost more CPU than the rest of the
 request's handling. A request over `max_request_robot_steps`
-(designs x trials x max_steps) is refused with RESULT_INVALID_REQUEST before
-any work is done.
+(designs x trials x max_steps) is refused with RESULT_OVER_BUDGET before any
+work is done; every answer says the budget, so a coordinator cuts this worker's
+requests to fit.
 """
 
 from __future__ import annotations
@@ -105,7 +106,8 @@ class Worker(Node):
         self.max_request_robot_steps = declare(
             self, 'max_request_robot_steps', MAX_REQUEST_ROBOT_STEPS,
             'Largest request served, in designs x trials x max_steps; a larger one is '
-            'refused with RESULT_INVALID_REQUEST.', lo=1, hi=2**62)
+            'refused with RESULT_OVER_BUDGET (a coordinator then sends it fewer designs).',
+            lo=1, hi=2**62)
         group = declare(self, 'worker_group', '',
                         'Service namespace: the worker serves /<worker_group>/<node>/'
                         'evaluate_designs, and only coordinators of that group use it; '
@@ -136,10 +138,11 @@ class Worker(Node):
         self.kernel.submit(evaluate_designs, *tiny).result()
         evaluate_designs(*tiny)
 
-    def _refuse(self, response, message, internal=False, detail=''):
-        """Fill an error response: an invalid request (warned) or an internal error (logged)."""
-        response.result = (EvaluateDesigns.Response.RESULT_INTERNAL_ERROR if internal
-                           else EvaluateDesigns.Response.RESULT_INVALID_REQUEST)
+    def _refuse(self, response, message,
+                result=EvaluateDesigns.Response.RESULT_INVALID_REQUEST, detail=''):
+        """Fill an error response: a request refused (warned) or an internal error (logged)."""
+        internal = result == EvaluateDesigns.Response.RESULT_INTERNAL_ERROR
+        response.result = result
         response.success = False
         response.message = message
         log = self.get_logger()
@@ -148,6 +151,8 @@ class Worker(Node):
 
     def evaluate(self, request: EvaluateDesigns.Request,
                  response: EvaluateDesigns.Response) -> EvaluateDesigns.Response:
+        # In every answer, so that a coordinator cuts this worker's requests to fit.
+        response.max_request_robot_steps = self.max_request_robot_steps
         try:
             designs, seeds, scenario = parse_request(request, self.scenarios)
         except ConfigError as error:
@@ -157,10 +162,10 @@ class Worker(Node):
         if work > self.max_request_robot_steps:
             return self._refuse(
                 response,
-                f'invalid request: {len(designs)} designs x {scenario.trials} trials x '
+                f'over budget: {len(designs)} designs x {scenario.trials} trials x '
                 f'{scenario.max_steps} max_steps = {work} robot-steps is over this worker\'s '
-                f'max_request_robot_steps ({self.max_request_robot_steps}); send smaller '
-                'batches')
+                f'max_request_robot_steps ({self.max_request_robot_steps}); send fewer designs',
+                EvaluateDesigns.Response.RESULT_OVER_BUDGET)
         try:
             if work <= INLINE_ROBOT_STEPS:
                 result = evaluate_designs(designs, seeds, scenario)
@@ -169,12 +174,14 @@ class Worker(Node):
         except ExternalShutdownException:
             raise
         except Exception as error:  # never let one request take the worker down
-            return self._refuse(response, f'worker error: {error!r}', internal=True,
+            return self._refuse(response, f'worker error: {error!r}',
+                                EvaluateDesigns.Response.RESULT_INTERNAL_ERROR,
                                 detail='\n' + traceback.format_exc())
         bad = np.flatnonzero(~np.isfinite(result.fitness))
         if len(bad):  # the request's bounds exclude this; never answer it as a result
             return self._refuse(response, f'worker error: design {bad[0]} scored a non-finite '
-                                f'fitness {result.fitness[bad[0]]!r}', internal=True)
+                                f'fitness {result.fitness[bad[0]]!r}',
+                                EvaluateDesigns.Response.RESULT_INTERNAL_ERROR)
         if self.slowdown > 1.0:
             time.sleep((self.slowdown - 1.0) * result.compute_time_s)
             result.compute_time_s *= self.slowdown  # what the slower machine would report
