@@ -296,7 +296,7 @@ class Dispatcher:
         seen = ''.join(
             [f'; present but unable: {", ".join(present)}' if present else '',
              '; workers of other groups are on this domain: ' + ', '.join(
-                 f'{group!r} ({count})' for group, count in sorted(others.items()))
+                 f'{other!r} ({count})' for other, count in sorted(others.items()))
              + ' (set worker_group to use them)' if others else ''])
         return NoWorkersError(
             f'no EvaluateDesigns worker for {self.no_worker_timeout_s:.0f} s in '
@@ -521,8 +521,8 @@ class Dispatcher:
         A job over the worker's budget is cut: its first part is returned, the rest stays.
         """
         for k, job in enumerate(queue):
-            if job.avoid != worker.name:
-                cap = self._cap(gen, worker, job.problem)
+            cap = self._cap(gen, worker, job.problem)
+            if job.avoid != worker.name and cap >= 1:
                 if len(job.indices) > cap:
                     queue[k] = dataclasses.replace(job, indices=job.indices[cap:], riders=[])
                     return dataclasses.replace(job, indices=job.indices[:cap], riders=[])
@@ -584,6 +584,8 @@ class Dispatcher:
 
     def _cut(self, gen, worker, ready):
         p, start = gen.cursor
+        if self._cap(gen, worker, p) < 1:
+            return None  # a worker unable to take one design (it is left out: _over_budget)
         n = len(gen.problems[p][0])
         # Each worker's share of a problem is fixed by its speed and latency, in
         # batches_per_worker requests. Every request costs both sides CPU beyond the
