@@ -315,9 +315,12 @@ class Experiment:
         """Say what to do about a coordinator exit code 3 (no worker), in this command's terms."""
         if code != 3:
             return ''
-        where = (f'start workers of group {self.group} (worker --ros-args -p '
-                 f'worker_group:={self.group})' if self.pool_parameters() else 'start workers')
-        return f' (no worker): {where}, or give --pool-workers N; then {RESUME_HINT}'
+        if self.pool_parameters():  # the runs share the experiment's pool
+            where = (f'start workers of group {self.group} (worker --ros-args -p '
+                     f'worker_group:={self.group}), or give --pool-workers N')
+        else:  # each run starts its own local workers
+            where = 'start workers, or give local_workers > 0 in the params folder\'s evolve.yaml'
+        return f' (no worker): {where}; then {RESUME_HINT}'
 
     def start_pool(self) -> LocalWorkers | None:
         """Start the shared pool's local workers (None when runs do not share a pool)."""
