@@ -172,7 +172,9 @@ def test_a_run_with_no_worker_ends_the_experiment_with_its_code_and_what_to_do(t
         capture_output=True, text=True, env=ros_env(new_domain_id()), cwd=ROOT, timeout=300)
     assert done.returncode == 3, done.stdout[-3000:] + done.stderr[-3000:]
     assert re.search(r'error: the coordinator for \S+run0 exited with 3 \(no worker\): start '
-                     r'workers of group nobody \(worker --ros-args -p worker_group:=nobody\), '
+                     r'workers of group nobody \(install/servobot_sim/lib/servobot_sim/worker '
+                     r'--ros-args -p worker_group:=nobody, or ros2 run servobot_sim worker '
+                     r'--ros-args -p worker_group:=nobody\), '
                      r'or give --pool-workers N; then run the same command again to resume',
                      done.stderr), done.stderr
     assert 'Traceback' not in done.stderr, done.stderr

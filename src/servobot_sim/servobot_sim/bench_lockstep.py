@@ -102,12 +102,17 @@ def main(argv: Sequence[str] | None = None) -> None:
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     add_batch_arguments(parser)
     parser.add_argument('--processes', type=integer(1, 64), default=os.cpu_count() or 1,
-                        help='processes scoring a generation\'s parts at once')
+                        help='processes scoring a generation\'s parts at once (by default '
+                             'this machine\'s cores)')
     parser.add_argument('--generations', type=integer(1), default=128,
                         help='generations, each scored both ways')
     parser.add_argument('--segment', type=integer(1), default=16,
                         help='generations a turn (the machine\'s speed drifts)')
     args = parse_arguments(parser, argv)
+    cores = os.cpu_count() or 1
+    if args.processes > cores:
+        print(f'note: {args.processes} processes on {cores} cores take turns, so the figure '
+              'is not what these cores give a stack', flush=True)
     scenario = batch_scenario(args)
     rng = np.random.default_rng(args.seed)
     batches = [random_batch(rng, scenario, args.designs) for _ in range(args.generations)]
@@ -139,10 +144,13 @@ def main(argv: Sequence[str] | None = None) -> None:
           f'{single / 1e6:.3f} M/s; kernel CPU {cpu["single"]:.2f} s')
     rate = steps['lockstep'] / wall['lockstep']
     print(f'lockstep over {args.processes} processes: {wall["lockstep"]:.2f} s = '
-          f'{rate / 1e6:.3f} M/s; kernel CPU {cpu["lockstep"]:.2f} s '
-          f'({args.generations} generations of {args.designs} designs, in turns of '
-          f'{args.segment})')
+          f'{rate / 1e6:.3f} M/s; kernel CPU {cpu["lockstep"]:.2f} s, '
+          f'{cpu["lockstep"] / cpu["single"]:.2f} times the single core\'s on the same work '
+          f'(above 1: the kernels run slower side by side) ({args.generations} generations '
+          f'of {args.designs} designs, in turns of {args.segment})')
     print(f'results identical to the single-core run: {same}')
+    print(f'lockstep efficiency: {rate / 1e6:.3f} / ({args.processes} x {single / 1e6:.3f}) '
+          'M/s, the ceiling of a stack\'s efficiency on this many of these cores')
     print(f'lockstep_efficiency={rate / (args.processes * single):.3f} '
           f'kernel_cpu_ratio={cpu["lockstep"] / cpu["single"]:.3f}')
     sys.exit(0 if same and steps['single'] == steps['lockstep'] else 1)

@@ -461,8 +461,9 @@ def test_a_worker_whose_budget_is_below_one_design_gets_no_more_requests(clock, 
 
 def test_the_no_worker_error_names_the_workers_it_saw_and_could_not_use(clock):
     d = budget_dispatcher(clock, {'a': 500})
+    # Another coordinator's own local workers (run_<pid>) are not offered: they are its.
     d.node = Node({'/a/evaluate_designs': 1, '/lab_b/w/evaluate_designs': 2,
-                   '/lab_b/gone/evaluate_designs': 0})
+                   '/lab_b/gone/evaluate_designs': 0, '/run_4242/w/evaluate_designs': 1})
     d.no_worker_timeout_s = 5.0
     with pytest.raises(NoWorkersError) as error:
         d.evaluate_all([problem(8)])

@@ -258,11 +258,11 @@ class Experiment:
         pool = self.start_pool() if todo else None
         if todo and self.pool_parameters() and pool is None:
             print(f'the runs wait for workers of group {self.group} started elsewhere: '
-                  f'worker --ros-args -p worker_group:={self.group}', flush=True)
+                  f'{self.worker_command()}', flush=True)
         elif todo and pool is not None:
             print(f'the runs share a pool of {self.args.pool_workers} local workers, group '
-                  f'{self.group} (workers elsewhere join it with worker --ros-args -p '
-                  f'worker_group:={self.group})', flush=True)
+                  f'{self.group} (workers elsewhere join it: {self.worker_command()})',
+                  flush=True)
         queue = list(todo)
         running: dict[subprocess.Popen, tuple[Run, float]] = {}  # Popen -> (run, started at)
         done = 0
@@ -311,13 +311,19 @@ class Experiment:
                 self.record_elapsed(time.monotonic() - started)
         return runs
 
+    def worker_command(self) -> str:
+        """Return the command that starts a worker of the runs' group, in both installs."""
+        group = f'--ros-args -p worker_group:={self.group}'
+        return (f'install/servobot_sim/lib/servobot_sim/worker {group}, or ros2 run '
+                f'servobot_sim worker {group}')
+
     def advice(self, code: int) -> str:
         """Say what to do about a coordinator exit code 3 (no worker), in this command's terms."""
         if code != 3:
             return ''
         if self.pool_parameters():  # the runs share the experiment's pool
-            where = (f'start workers of group {self.group} (worker --ros-args -p '
-                     f'worker_group:={self.group}), or give --pool-workers N')
+            where = (f'start workers of group {self.group} ({self.worker_command()}), or '
+                     'give --pool-workers N')
         else:  # each run starts its own local workers
             where = 'start workers, or give local_workers > 0 in the params folder\'s evolve.yaml'
         return f' (no worker): {where}; then {RESUME_HINT}'

@@ -48,7 +48,8 @@ from rclpy.guard_condition import GuardCondition
 from servobot_msgs.srv import EvaluateDesigns
 
 from servobot_sim.evaluate_designs.codec import from_array, make_request, scenario_messages
-from servobot_sim.evaluate_designs.worker_node import group_namespace, service_namespace
+from servobot_sim.evaluate_designs.worker_node import (group_namespace, is_private_group,
+                                                       service_namespace)
 from servobot_sim.ros_util import ResponseWaitSet, stop_requested, Stopped
 
 if TYPE_CHECKING:
@@ -249,8 +250,9 @@ class Dispatcher:
         for name in {name for name, count in servers.items() if count > 1} - self._shared:
             self._shared.add(name)
             self.node.get_logger().warning(
-                f'{servers[name]} workers serve {name}: they count as one, and one of them '
-                'gets its requests; give each worker its own node name (-r __node:=NAME)')
+                f'{servers[name]} workers serve {name}: they count as one, and each of them '
+                'computes every request sent to that name, all but one in vain; give each '
+                'worker its own node name (-r __node:=NAME)')
         for name in names - self.workers.keys():
             self.workers[name] = _Worker(name, self.node.create_client(EvaluateDesigns, name))
             self.node.get_logger().info(f'worker joined: {name}')
@@ -277,7 +279,8 @@ class Dispatcher:
         if now - since < WAIT_NOTE_S or now - said < WAIT_NOTE_S:
             return said
         group = f'worker_group {self.worker_group!r}'
-        self.node.get_logger().info(
+        # A warning: runs of `experiment` log warnings only, and this is why a run stands.
+        self.node.get_logger().warning(
             f'waiting for workers in {group}: {len(self.remote_workers())} of {count} '
             f'ready after {now - since:.0f} s (gives up after {timeout_s:g} s)')
         return now
@@ -288,10 +291,12 @@ class Dispatcher:
                  if self.worker_group else '')
         present = [f'{name} {why}' for name, why in self.unable.items()
                    if name in self.workers]
+        # Other coordinators' own local workers (private_group) are theirs: not offered.
         others = collections.Counter(
             service_namespace(name).strip('/') or '(none: the root namespace)'
             for name, types in self.node.get_service_names_and_types()
             if SERVICE_TYPE in types and service_namespace(name) not in self.namespaces
+            and not is_private_group(service_namespace(name).strip('/'))
             and self.node.count_services(name))
         seen = ''.join(
             [f'; present but unable: {", ".join(present)}' if present else '',
@@ -691,7 +696,7 @@ class Dispatcher:
         else:
             log.warning(f'worker {worker.name} serves at most {worker.budget} robot-steps a '
                         f'request (its max_request_robot_steps): its requests are cut to '
-                        f'{cap} designs')
+                        f'{cap} design{"" if cap == 1 else "s"}')
         self._requeue(gen, job)
 
     def _answered(self, gen, job, name, worker, sent, fitness, success, trial_steps,

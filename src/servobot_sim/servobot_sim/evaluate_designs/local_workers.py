@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 from servobot_sim.cli import die_with_parent
-from servobot_sim.evaluate_designs.worker_node import group_namespace
+from servobot_sim.evaluate_designs.worker_node import group_namespace, private_group
 
 
 def _worker_preexec():
@@ -28,7 +28,7 @@ class LocalWorkers:
         self.processes = []
         self.logs = []
         self.services = []
-        self.group = f'run_{os.getpid()}' if group is None else group
+        self.group = private_group(os.getpid()) if group is None else group
         namespace = group_namespace(self.group)
         for i in range(count):
             log = open(os.path.join(log_dir, f'worker_{i}.log'), 'ab')

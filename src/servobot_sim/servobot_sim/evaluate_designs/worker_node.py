@@ -57,6 +57,16 @@ def group_namespace(group: str) -> str:
     return '/' + group if group else ''
 
 
+def private_group(pid: int) -> str:
+    """Return the worker_group of a coordinator's own local workers, which others leave alone."""
+    return f'run_{pid}'
+
+
+def is_private_group(group: str) -> bool:
+    """Tell whether a worker_group (no slashes) is a coordinator's own (private_group)."""
+    return re.fullmatch(r'run_\d+', group) is not None
+
+
 def service_namespace(name: str) -> str:
     """Return the namespace of a worker's service: '/lab' for /lab/worker_x/evaluate_designs."""
     return name.rsplit('/', 1)[0].rsplit('/', 1)[0]
